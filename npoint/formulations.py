@@ -1,0 +1,263 @@
+"""QCQP formulations of the N-point problem, each as one small object (§3.3, Appendix A).
+
+Every formulation is written in the homogeneous form of Eq. (14):
+``min xᵀ C₀ x  s.t.  xᵀ Aᵢ x = bᵢ``. Where the paper's problem has linear terms it is
+homogenised with one extra variable ``y`` and the constraint ``y² = 1``; the object reports
+both the paper's counts and the homogenised SDP sizes.
+
+* ``zhao``: Eq. (11)/(12) — x = [e; t] ∈ R¹², 7 constraints (the default);
+* ``ert``: Eq. (10) — x = [e; vec(R); t; y] ∈ R²², E = [t]×R, R ∈ SO(3) by 20 quadratic
+  constraints (RᵀR = I, RRᵀ = I less the redundant trace, rᵢ × rⱼ = r_k), ‖t‖ = 1;
+* ``eg``: Eq. (37) of Appendix A — x = [e; g; y] ∈ R¹⁶ with G = EEᵀ, tr G = 2, GE = E.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import numpy as np
+
+from .geometry import essential, skew
+
+E_SLICE = slice(0, 9)
+
+
+class _Builder:
+    """Accumulates quadratic forms ``xᵀ A x`` term by term (A symmetrised)."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.A: list[np.ndarray] = []
+        self.b: list[float] = []
+        self.names: list[str] = []
+
+    def new(self, name: str, b: float = 0.0) -> np.ndarray:
+        A = np.zeros((self.n, self.n))
+        self.A.append(A)
+        self.b.append(b)
+        self.names.append(name)
+        return A
+
+    @staticmethod
+    def add(A: np.ndarray, i: int, j: int, c: float) -> None:
+        """Add the monomial ``c · xᵢ xⱼ`` to the form."""
+        A[i, j] += 0.5 * c
+        A[j, i] += 0.5 * c
+
+
+def _e(i: int, j: int) -> int:
+    """Index of E_ij (0-based) in row-major vec(E), Eq. (3)."""
+    return 3 * i + j
+
+
+_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """One QCQP of the form Eq. (14) and what is needed to lift, solve and round it."""
+
+    name: str
+    equation: str
+    n: int
+    A: np.ndarray
+    b: np.ndarray
+    constraint_names: tuple[str, ...]
+    paper_variables: int
+    paper_constraints: int
+    t_slice: slice | None
+    homogenising_index: int | None
+    description: str = field(default="", compare=False)
+
+    @property
+    def m(self) -> int:
+        """Number of constraints of the SDP (homogenisation included)."""
+        return len(self.b)
+
+    @property
+    def sdp_variables(self) -> int:
+        """``n(n+1)/2``, the size of Sⁿ (Table 2)."""
+        return self.n * (self.n + 1) // 2
+
+    def objective(self, C: np.ndarray) -> np.ndarray:
+        """``C₀ = blkdiag(C, 0)`` (Eq. (14))."""
+        C0 = np.zeros((self.n, self.n))
+        C0[E_SLICE, E_SLICE] = C
+        return C0
+
+    def lift(self, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The feasible point x of this formulation for the pose (R, t)."""
+        return _LIFTS[self.name](np.asarray(R, float), np.asarray(t, float) / np.linalg.norm(t))
+
+    def constraint_values(self, x: np.ndarray) -> np.ndarray:
+        """``xᵀ Aᵢ x − bᵢ`` for every constraint (zero on the feasible set)."""
+        return np.einsum("i,kij,j->k", x, self.A, x) - self.b
+
+    def extract_e(self, X: np.ndarray) -> np.ndarray:
+        """Step 5 of Algorithm 1: top eigenvector of X_e, scaled to ‖e‖² = 2 (Eq. (20))."""
+        w, V = np.linalg.eigh(X[E_SLICE, E_SLICE])
+        return V[:, -1] * np.sqrt(2.0)
+
+    def extract_t(self, X: np.ndarray) -> np.ndarray | None:
+        """Top eigenvector of X_t (unit norm), or None when the formulation has no t."""
+        if self.t_slice is None:
+            return None
+        w, V = np.linalg.eigh(X[self.t_slice, self.t_slice])
+        return V[:, -1]
+
+    def summary(self) -> dict:
+        return {
+            "name": self.name,
+            "equation": self.equation,
+            "paper_variables": self.paper_variables,
+            "paper_constraints": self.paper_constraints,
+            "n": self.n,
+            "m": self.m,
+            "sdp_variables": self.sdp_variables,
+            "homogenised": self.homogenising_index is not None,
+        }
+
+
+def _zhao() -> Formulation:
+    """Eq. (11) with h₁…h₇ of Eq. (12): EEᵀ − [t]×[t]×ᵀ = 0, tᵀt = 1; x = [e; t] (Eq. (15))."""
+    B = _Builder(12)
+    t = lambda k: 9 + k  # noqa: E731
+    for i, j in _PAIRS:
+        A = B.new(f"(EEᵀ - [t]x[t]xᵀ)_{i + 1}{j + 1}")
+        for k in range(3):
+            B.add(A, _e(i, k), _e(j, k), 1.0)  # e_iᵀ e_j
+        # [t]×[t]×ᵀ = ‖t‖² I − t tᵀ
+        if i == j:
+            for k in range(3):
+                if k != i:
+                    B.add(A, t(k), t(k), -1.0)
+        else:
+            B.add(A, t(i), t(j), 1.0)
+    A = B.new("tᵀt - 1", 1.0)
+    for k in range(3):
+        B.add(A, t(k), t(k), 1.0)
+    return Formulation(
+        "zhao", "(11)", 12, np.array(B.A), np.array(B.b), tuple(B.names),
+        paper_variables=12, paper_constraints=7, t_slice=slice(9, 12), homogenising_index=None,
+        description="EEᵀ = [t]×[t]×ᵀ, tᵀt = 1 (Theorem 1)",
+    )
+
+
+def _ert() -> Formulation:
+    """Eq. (10): E = [t]×R, R ∈ SO(3) (20 quadratic constraints), t ∈ S²; homogenised by y."""
+    n = 22
+    B = _Builder(n)
+    r = lambda i, j: 9 + 3 * i + j  # noqa: E731  R_ij, row-major
+    t = lambda k: 18 + k  # noqa: E731
+    y = 21
+    # E = [t]× R  ->  y·E_ij − Σ_k [t]×_ik R_kj = 0, with [t]× entries linear in t.
+    for i in range(3):
+        for j in range(3):
+            A = B.new(f"(E - [t]xR)_{i + 1}{j + 1}")
+            B.add(A, y, _e(i, j), 1.0)
+            for k in range(3):
+                for m, c in _skew_terms(i, k):
+                    B.add(A, t(m), r(k, j), -c)
+    A = B.new("tᵀt - 1", 1.0)
+    for k in range(3):
+        B.add(A, t(k), t(k), 1.0)
+    # RᵀR = I (6) and RRᵀ = I (5: its (3,3) entry follows from the trace identity).
+    for i, j in _PAIRS:
+        A = B.new(f"(RᵀR - I)_{i + 1}{j + 1}", float(i == j))
+        for k in range(3):
+            B.add(A, r(k, i), r(k, j), 1.0)
+    for i, j in _PAIRS:
+        if (i, j) == (2, 2):
+            continue
+        A = B.new(f"(RRᵀ - I)_{i + 1}{j + 1}", float(i == j))
+        for k in range(3):
+            B.add(A, r(i, k), r(j, k), 1.0)
+    # Handedness: r_i × r_j = r_k for the cyclic row triples (9 scalar constraints).
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        for c in range(3):
+            A = B.new(f"(r{i + 1} x r{j + 1} - r{k + 1})_{c + 1}")
+            B.add(A, y, r(k, c), 1.0)
+            a, b_ = (c + 1) % 3, (c + 2) % 3
+            B.add(A, r(i, a), r(j, b_), -1.0)
+            B.add(A, r(i, b_), r(j, a), 1.0)
+    A = B.new("y² - 1", 1.0)
+    B.add(A, y, y, 1.0)
+    return Formulation(
+        "ert", "(10)", n, np.array(B.A), np.array(B.b), tuple(B.names),
+        paper_variables=21, paper_constraints=30, t_slice=slice(18, 21), homogenising_index=y,
+        description="E = [t]×R, R ∈ SO(3), t ∈ S² (homogenised with y² = 1)",
+    )
+
+
+def _skew_terms(i: int, k: int) -> list[tuple[int, float]]:
+    """Entry (i, k) of [t]× as a list of (index of t, coefficient), Eq. (2)."""
+    S = skew(np.eye(3))  # S[m] = [e_m]×
+    return [(m, float(S[m][i, k])) for m in range(3) if S[m][i, k] != 0.0]
+
+
+def _eg() -> Formulation:
+    """Eq. (37): G = EEᵀ, trace(G) = 2, GE − E = 0; x = [e; g; y], g = (G₁₁,G₂₂,G₃₃,G₁₂,G₁₃,G₂₃)."""
+    n = 16
+    B = _Builder(n)
+    gidx = {p: 9 + k for k, p in enumerate(_PAIRS)}
+    g = lambda i, j: gidx[(min(i, j), max(i, j))]  # noqa: E731
+    y = 15
+    for i, j in _PAIRS:
+        A = B.new(f"(G - EEᵀ)_{i + 1}{j + 1}")
+        B.add(A, y, g(i, j), 1.0)
+        for k in range(3):
+            B.add(A, _e(i, k), _e(j, k), -1.0)
+    A = B.new("trace(G) - 2", 2.0)
+    for k in range(3):
+        B.add(A, y, g(k, k), 1.0)
+    for i in range(3):
+        for j in range(3):
+            A = B.new(f"(GE - E)_{i + 1}{j + 1}")
+            for k in range(3):
+                B.add(A, g(i, k), _e(k, j), 1.0)
+            B.add(A, y, _e(i, j), -1.0)
+    A = B.new("y² - 1", 1.0)
+    B.add(A, y, y, 1.0)
+    return Formulation(
+        "eg", "(37)", n, np.array(B.A), np.array(B.b), tuple(B.names),
+        paper_variables=15, paper_constraints=16, t_slice=None, homogenising_index=y,
+        description="G = EEᵀ, trace G = 2, GE = E (Proposition 2; homogenised with y² = 1)",
+    )
+
+
+def _lift_zhao(R, t):
+    return np.concatenate([essential(R, t).ravel(), t])
+
+
+def _lift_ert(R, t):
+    return np.concatenate([essential(R, t).ravel(), R.ravel(), t, [1.0]])
+
+
+def _lift_eg(R, t):
+    E = essential(R, t)
+    G = E @ E.T
+    return np.concatenate([E.ravel(), [G[i, j] for i, j in _PAIRS], [1.0]])
+
+
+_LIFTS = {"zhao": _lift_zhao, "ert": _lift_ert, "eg": _lift_eg}
+_FACTORIES = {"zhao": _zhao, "ert": _ert, "eg": _eg}
+ALIASES = {"11": "zhao", "(11)": "zhao", "10": "ert", "(10)": "ert", "37": "eg", "(37)": "eg"}
+_CACHE: dict[str, Formulation] = {}
+
+
+def available() -> list[str]:
+    """Names of the formulations, in the order of the paper."""
+    return list(_FACTORIES)
+
+
+def get(name: str | Formulation) -> Formulation:
+    """The formulation called ``name`` (or its equation number, e.g. ``"11"``); cached."""
+    if isinstance(name, Formulation):
+        return name
+    if not isinstance(name, str):
+        raise TypeError(f"formulation must be a name, got {type(name).__name__}")
+    key = ALIASES.get(name, name)
+    if key not in _FACTORIES:
+        raise ValueError(f"unknown formulation {name!r}; choose one of {', '.join(available())}")
+    if key not in _CACHE:
+        _CACHE[key] = _FACTORIES[key]()
+    return _CACHE[key]

@@ -1,0 +1,204 @@
+"""Reading and writing correspondences (``.npz``, ``.json``, ``.csv``).
+
+Accepted contents (the same keys in every format):
+
+* bearings ``f1``, ``f2`` (N×3), or pixels ``x1``, ``x2`` (N×2; ``pts1``/``pts2`` accepted,
+  as in the Strecha files) with ``K`` or ``K1`` and ``K2`` (3×3);
+* optional ``weights`` (N,);
+* optional ground truth ``R_gt`` (3×3) and ``t_gt`` (3,) in the conventions of DESIGN.md.
+
+CSV files have a header row naming the columns ``f1_x,f1_y,f1_z,f2_x,f2_y,f2_z`` or
+``x1_u,x1_v,x2_u,x2_v``, optionally ``weight``; pixel CSVs take K from the caller.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .geometry import bearings, normalize_bearings
+
+FORMATS = (".npz", ".json", ".csv")
+_BEARING_COLS = ["f1_x", "f1_y", "f1_z", "f2_x", "f2_y", "f2_z"]
+_PIXEL_COLS = ["x1_u", "x1_v", "x2_u", "x2_v"]
+
+
+@dataclass
+class Correspondences:
+    """Bearings ready for :func:`npoint.solve`, with optional weights and ground truth."""
+
+    f1: np.ndarray
+    f2: np.ndarray
+    weights: np.ndarray | None = None
+    R_gt: np.ndarray | None = None
+    t_gt: np.ndarray | None = None
+    source: str = ""
+    kind: str = "bearings"
+
+    @property
+    def n(self) -> int:
+        return len(self.f1)
+
+
+def _suffix(path: Path) -> str:
+    s = path.suffix.lower()
+    if s not in FORMATS:
+        raise ValueError(f"{path}: unsupported format {s or '(none)'}; use one of {', '.join(FORMATS)}")
+    return s
+
+
+def _read_raw(path: Path) -> dict:
+    s = _suffix(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file")
+    if s == ".npz":
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                return {k: z[k] for k in z.files}
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{path}: not a readable .npz file ({exc})") from None
+    if s == ".json":
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path}: invalid JSON ({exc.msg} at line {exc.lineno})") from None
+        if not isinstance(data, dict):
+            raise ValueError(f"{path}: expected a JSON object with keys f1, f2 or x1, x2")
+        return data
+    return _read_csv(path)
+
+
+def _read_csv(path: Path) -> dict:
+    with path.open(newline="") as fh:
+        rows = list(csv.reader(fh))
+    if not rows:
+        raise ValueError(f"{path}: empty CSV file")
+    header = [h.strip() for h in rows[0]]
+    try:
+        body = np.array([[float(v) for v in r] for r in rows[1:] if r], dtype=float)
+    except ValueError:
+        raise ValueError(f"{path}: non-numeric value in CSV body") from None
+    if body.ndim != 2 or body.shape[1] != len(header):
+        raise ValueError(f"{path}: every CSV row must have {len(header)} values")
+    col = {h: body[:, i] for i, h in enumerate(header)}
+    out: dict = {}
+    if all(c in col for c in _BEARING_COLS):
+        out["f1"] = np.column_stack([col[c] for c in _BEARING_COLS[:3]])
+        out["f2"] = np.column_stack([col[c] for c in _BEARING_COLS[3:]])
+    elif all(c in col for c in _PIXEL_COLS):
+        out["x1"] = np.column_stack([col[c] for c in _PIXEL_COLS[:2]])
+        out["x2"] = np.column_stack([col[c] for c in _PIXEL_COLS[2:]])
+    else:
+        raise ValueError(
+            f"{path}: CSV header must name {','.join(_BEARING_COLS)} or {','.join(_PIXEL_COLS)}"
+        )
+    if "weight" in col:
+        out["weights"] = col["weight"]
+    return out
+
+
+def _array(data: dict, key: str, path: Path, shape_tail: tuple) -> np.ndarray:
+    try:
+        a = np.asarray(data[key], dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{path}: {key} is not a numeric array") from None
+    if a.ndim != 1 + len(shape_tail) or a.shape[1:] != shape_tail:
+        want = "(N, " + ", ".join(map(str, shape_tail)) + ")" if shape_tail else "(N,)"
+        raise ValueError(f"{path}: {key} must have shape {want}, got {a.shape}")
+    return a
+
+
+def _matrix(data: dict, key: str, path: Path) -> np.ndarray:
+    try:
+        a = np.asarray(data[key], dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{path}: {key} is not numeric") from None
+    if a.shape != (3, 3):
+        raise ValueError(f"{path}: {key} must have shape (3, 3), got {a.shape}")
+    return a
+
+
+def parse_K(text: str) -> np.ndarray:
+    """K from a file (.npz/.json with key ``K``) or 9 comma-separated numbers (row-major),
+    or 4 numbers ``fx,fy,cx,cy``."""
+    p = Path(text)
+    if p.suffix.lower() in (".npz", ".json"):
+        return _matrix(_read_raw(p), "K", p)
+    try:
+        v = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ValueError(f"K: expected a file or comma-separated numbers, got {text!r}") from None
+    if len(v) == 4:
+        fx, fy, cx, cy = v
+        return np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]])
+    if len(v) == 9:
+        return np.array(v).reshape(3, 3)
+    raise ValueError(f"K: expected 4 (fx,fy,cx,cy) or 9 numbers, got {len(v)}")
+
+
+def load(path: str | Path, K: np.ndarray | None = None) -> Correspondences:
+    """Read correspondences; pixels are turned into bearings with K (or K1, K2)."""
+    path = Path(path)
+    data = _read_raw(path)
+    for a, b in (("pts1", "x1"), ("pts2", "x2")):
+        if a in data and b not in data:
+            data[b] = data[a]
+    if "f1" in data and "f2" in data:
+        f1 = normalize_bearings(_array(data, "f1", path, (3,)), "f1")
+        f2 = normalize_bearings(_array(data, "f2", path, (3,)), "f2")
+        kind = "bearings"
+    elif "x1" in data and "x2" in data:
+        x1, x2 = _array(data, "x1", path, (2,)), _array(data, "x2", path, (2,))
+        if K is not None:
+            K1 = K2 = np.asarray(K, dtype=float)
+        elif "K" in data:
+            K1 = K2 = _matrix(data, "K", path)
+        elif "K1" in data and "K2" in data:
+            K1, K2 = _matrix(data, "K1", path), _matrix(data, "K2", path)
+        else:
+            raise ValueError(f"{path}: pixel coordinates need K (or K1 and K2)")
+        f1, f2 = bearings(x1, K1, "x1"), bearings(x2, K2, "x2")
+        kind = "pixels"
+    else:
+        raise ValueError(f"{path}: expected arrays f1, f2 (bearings) or x1, x2 (pixels)")
+    if f1.shape != f2.shape:
+        raise ValueError(f"{path}: view 1 has {len(f1)} points, view 2 has {len(f2)}")
+    weights = _array(data, "weights", path, ()) if "weights" in data else None
+    R_gt = _matrix(data, "R_gt", path) if "R_gt" in data else None
+    t_gt = None
+    if "t_gt" in data:
+        t_gt = np.asarray(data["t_gt"], dtype=float).reshape(-1)
+        if t_gt.shape != (3,):
+            raise ValueError(f"{path}: t_gt must have 3 entries")
+    return Correspondences(f1, f2, weights, R_gt, t_gt, str(path), kind)
+
+
+def save(path: str | Path, f1, f2, *, weights=None, R_gt=None, t_gt=None, extra=None) -> Path:
+    """Write bearings (and ground truth, except in CSV) in the format of the extension."""
+    path = Path(path)
+    s = _suffix(path)
+    data = {"f1": np.asarray(f1, float), "f2": np.asarray(f2, float)}
+    if weights is not None:
+        data["weights"] = np.asarray(weights, float)
+    if R_gt is not None:
+        data["R_gt"] = np.asarray(R_gt, float)
+    if t_gt is not None:
+        data["t_gt"] = np.asarray(t_gt, float)
+    for k, v in (extra or {}).items():
+        data[k] = np.asarray(v)
+    if s == ".npz":
+        np.savez(path, **data)
+    elif s == ".json":
+        path.write_text(json.dumps({k: np.asarray(v).tolist() for k, v in data.items()}) + "\n")
+    else:
+        cols = _BEARING_COLS + (["weight"] if weights is not None else [])
+        body = np.column_stack([data["f1"], data["f2"]] + ([data["weights"]] if weights is not None else []))
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            w.writerows(body.tolist())
+    return path

@@ -1,0 +1,64 @@
+"""cvxpy, with any SDP-capable solver it has installed (``solver="CLARABEL"``, ``"SCS"``, …).
+
+cvxpy's dual value ``y`` of ``⟨Aᵢ, X⟩ == bᵢ`` enters its Lagrangian as ``+yᵢ(⟨Aᵢ, X⟩ − bᵢ)``,
+so the paper's multipliers of Eq. (19) are ``λ = −y``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..formulations import Formulation
+from .base import SDPResult
+
+SOLVER_DEFAULTS = {
+    "CLARABEL": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+    "SCS": {"eps": 1e-9, "max_iters": 100000},
+}
+
+
+def check_available() -> None:
+    import cvxpy  # noqa: F401
+
+
+def installed_sdp_solvers() -> list[str]:
+    import cvxpy as cp
+
+    return [s for s in cp.installed_solvers() if s in ("CLARABEL", "SCS", "MOSEK", "CVXOPT", "SDPA", "COPT")]
+
+
+def solve(
+    form: Formulation, C0: np.ndarray, *, solver: str = "CLARABEL", verbose: bool = False, **options
+) -> SDPResult:
+    import cvxpy as cp
+
+    if solver not in cp.installed_solvers():
+        raise ValueError(f"cvxpy solver {solver!r} is not installed; have {cp.installed_solvers()}")
+    n = form.n
+    X = cp.Variable((n, n), PSD=True)
+    cons = [cp.trace(form.A[i] @ X) == form.b[i] for i in range(form.m)]
+    prob = cp.Problem(cp.Minimize(cp.trace(C0 @ X)), cons)
+    opts = {**SOLVER_DEFAULTS.get(solver, {}), **options}
+    t0 = time.perf_counter()
+    prob.solve(solver=solver, verbose=verbose, **opts)
+    wall = time.perf_counter() - t0
+    status = str(prob.status)
+    ok = status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+    Xv = np.asarray(X.value) if X.value is not None else np.full((n, n), np.nan)
+    lam = np.array([-float(c.dual_value) if c.dual_value is not None else np.nan for c in cons])
+    stats = prob.solver_stats
+    return SDPResult(
+        X=0.5 * (Xv + Xv.T),
+        lam=lam,
+        primal_objective=float(np.sum(C0 * Xv)) if ok else float("nan"),
+        dual_objective=float(form.b @ lam) if ok else float("nan"),
+        status=status,
+        optimal=status == cp.OPTIMAL,
+        iterations=int(stats.num_iters or 0),
+        solve_time=float(stats.solve_time or wall),
+        backend="cvxpy",
+        solver=solver,
+        info={"wall_time": wall},
+    )

@@ -1,0 +1,1 @@
+"""Exact symbolic checks of the paper's claims (sympy). See issue: theory suite."""

@@ -1,0 +1,1 @@
+"""Rigorous dual certificates and tightness studies (builds on npoint)."""
