@@ -92,9 +92,16 @@ def bearings(pixels: np.ndarray, K: np.ndarray, name: str = "pixels") -> np.ndar
 
 
 def rotation_error_deg(R_true: np.ndarray, R_est: np.ndarray) -> float:
-    """ε_rot of §7: ``arccos((trace(R_trueᵀ R*) − 1)/2)`` in degrees."""
-    c = (np.trace(np.asarray(R_true).T @ np.asarray(R_est)) - 1.0) / 2.0
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+    """ε_rot of §7: ``arccos((trace(R_trueᵀ R*) − 1)/2)`` in degrees.
+
+    Evaluated as ``atan2(sin θ, cos θ)`` with sin θ from the skew part of R_trueᵀR*, which
+    equals the arccos form but stays accurate for tiny angles (arccos near 1 cannot resolve
+    angles below ~1e-6°).
+    """
+    M = np.asarray(R_true, dtype=float).T @ np.asarray(R_est, dtype=float)
+    c = (np.trace(M) - 1.0) / 2.0
+    s = 0.5 * np.linalg.norm([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    return float(np.degrees(np.arctan2(s, c)))
 
 
 def translation_error_deg(t_true: np.ndarray, t_est: np.ndarray) -> float:
@@ -107,7 +114,7 @@ def translation_error_deg(t_true: np.ndarray, t_est: np.ndarray) -> float:
     na, nb = np.linalg.norm(a), np.linalg.norm(b)
     if na == 0.0 or nb == 0.0:
         return 90.0
-    return float(np.degrees(np.arccos(np.clip(a @ b / (na * nb), -1.0, 1.0))))
+    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)))
 
 
 def pose_candidates(E: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -1,6 +1,7 @@
 """Local minimisation of the algebraic error (Eq. (7)) on the essential manifold.
 
-The cost ``f(R, t) = eᵀ C e`` with ``E = [t]× R`` is minimised by Levenberg–Marquardt over
+The cost ``f(R, t) = eᵀ C e`` with ``E = [t]× R`` is minimised by a damped Newton method
+(Levenberg–Marquardt safeguarding of the exact Hessian of the pulled-back cost) over
 the 5-dimensional manifold SO(3) × S²: ``R ← R exp([ω]×)``, ``t ← normalize(t + B δ)`` with
 B an orthonormal basis of the tangent plane of S² at t. Only the 9×9 matrix C is used, so an
 iteration costs the same for any N. Also the 8-point initialisation: the eigenvector of the
@@ -45,17 +46,34 @@ def _tangent_basis(t: np.ndarray) -> np.ndarray:
     return np.column_stack([b1, np.cross(t, b1)])
 
 
-def _jacobian(R: np.ndarray, t: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """∂vec(E)/∂(ω, δ) at (R, t): columns [t]×R[g_k]× and [b_j]×R (9×5)."""
+def _derivatives(R: np.ndarray, t: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First and second derivatives of vec(E) for E(ω, δ) = [t(δ)]× R exp([ω]×).
+
+    ``t(δ) = normalize(t + Bδ)``; at 0: ∂t/∂δⱼ = bⱼ and ∂²t/∂δᵢ∂δⱼ = −δᵢⱼ t. Returns
+    J (9×5) and T (5×5×9) with T[a, b] = vec(∂²E/∂ξₐ∂ξ_b).
+    """
     TR = skew(t) @ R
-    cols = [(TR @ G).ravel() for G in _GENERATORS]
-    cols += [(skew(B[:, j]) @ R).ravel() for j in range(2)]
-    return np.column_stack(cols)
+    Bx = [skew(B[:, j]) @ R for j in range(2)]
+    J = np.column_stack([(TR @ G).ravel() for G in _GENERATORS] + [M.ravel() for M in Bx])
+    T = np.zeros((5, 5, 9))
+    for i, Gi in enumerate(_GENERATORS):
+        for j, Gj in enumerate(_GENERATORS):
+            T[i, j] = (TR @ (0.5 * (Gi @ Gj + Gj @ Gi))).ravel()
+        for j in range(2):
+            T[i, 3 + j] = T[3 + j, i] = (Bx[j] @ Gi).ravel()
+    T[3, 3] = T[4, 4] = -TR.ravel()
+    return J, T
 
 
-def _cost(C, R, t) -> float:
-    e = (skew(t) @ R).ravel()
-    return float(e @ C @ e)
+def _factor(C: np.ndarray) -> np.ndarray:
+    """L with LᵀL = C (9×9): ‖L e‖² evaluates eᵀCe to relative, not absolute, precision."""
+    w, V = np.linalg.eigh(C)
+    return np.sqrt(np.clip(w, 0.0, None))[:, None] * V.T
+
+
+def _cost(L, R, t) -> float:
+    r = L @ (skew(t) @ R).ravel()
+    return float(r @ r)
 
 
 def refine(
@@ -66,49 +84,55 @@ def refine(
     max_iter: int = 100,
     grad_tol: float = 1e-15,
 ) -> LocalResult:
-    """Levenberg–Marquardt on SO(3) × S² from (R, t); never returns a higher cost.
+    """Damped Newton on SO(3) × S² from (R, t); never returns a higher cost.
 
     ``C`` should be scaled (e.g. unit trace, :attr:`Problem.C_scaled`) so that ``grad_tol``
     is meaningful; it is an absolute tolerance on the Riemannian gradient norm.
     """
     R = np.asarray(R, float)
     t = np.asarray(t, float) / np.linalg.norm(t)
-    f = f0 = _cost(C, R, t)
-    mu = 1e-6 * max(np.trace(C), 1e-300)
+    L = _factor(C)
+    f = f0 = _cost(L, R, t)
+    scale = max(float(np.trace(C)), 1e-300)
+    mu = 0.0
     g_norm = np.inf
     it = 0
     converged = False
     for it in range(1, max_iter + 1):
         B = _tangent_basis(t)
-        J = _jacobian(R, t, B)
-        e = (skew(t) @ R).ravel()
-        CJ = C @ J
-        g = 2.0 * CJ.T @ e
-        H = 2.0 * J.T @ CJ
+        J, T = _derivatives(R, t, B)
+        r = L @ (skew(t) @ R).ravel()
+        LJ = L @ J
+        Ce = L.T @ r
+        g = 2.0 * LJ.T @ r
+        H = 2.0 * LJ.T @ LJ + 2.0 * np.einsum("abk,k->ab", T, Ce)
         g_norm = float(np.linalg.norm(g))
         if g_norm <= grad_tol:
             converged = True
             break
+        # Newton step, damped (Levenberg–Marquardt) until H + μI is positive definite and
+        # the step decreases the cost.
+        lam_min = float(np.linalg.eigvalsh(H)[0])
+        mu = max(mu, 1e-12 * scale - lam_min if lam_min < 1e-12 * scale else 0.0)
         improved = False
-        for _ in range(30):
+        for _ in range(40):
             step = np.linalg.solve(H + mu * np.eye(5), -g)
             R_new = R @ so3_exp(step[:3])
             t_new = t + B @ step[3:]
             t_new /= np.linalg.norm(t_new)
-            f_new = _cost(C, R_new, t_new)
+            f_new = _cost(L, R_new, t_new)
             if f_new <= f:
                 improved = True
                 break
-            mu *= 10.0
+            mu = max(10.0 * mu, 1e-10 * scale)
         if not improved:
-            converged = True  # no decrease possible at double precision
+            converged = True  # no decrease is representable: f is at its floating-point floor
             break
-        small = np.linalg.norm(step) < 1e-14 or f - f_new <= 1e-16 * f
         R, t, f = R_new, t_new, f_new
-        mu = max(mu / 10.0, 1e-12 * np.trace(C))
-        if small:
+        mu *= 0.1
+        if np.linalg.norm(step) < 1e-13:
             converged = True
             break
     U, _, Vt = np.linalg.svd(R)
     R = U @ Vt
-    return LocalResult(R, t, _cost(C, R, t), f0, it, g_norm, converged)
+    return LocalResult(R, t, _cost(L, R, t), f0, it, g_norm, converged)

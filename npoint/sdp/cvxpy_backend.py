@@ -1,7 +1,9 @@
 """cvxpy, with any SDP-capable solver it has installed (``solver="CLARABEL"``, ``"SCS"``, …).
 
-cvxpy's dual value ``y`` of ``⟨Aᵢ, X⟩ == bᵢ`` enters its Lagrangian as ``+yᵢ(⟨Aᵢ, X⟩ − bᵢ)``,
-so the paper's multipliers of Eq. (19) are ``λ = −y``.
+The problem is modelled in the dual form (19), ``max bᵀλ s.t. C₀ − Σ λᵢ Aᵢ ⪰ 0``, and X is
+the dual value of the LMI. Modelling the primal (18) with a PSD variable instead gave values
+~1e-4 (relative) *below* the optimum at 0.5 px — cvxpy's equality constraints were met only
+loosely — while the dual form reproduces the direct clarabel backend to 1e-9.
 """
 
 from __future__ import annotations
@@ -37,17 +39,18 @@ def solve(
     if solver not in cp.installed_solvers():
         raise ValueError(f"cvxpy solver {solver!r} is not installed; have {cp.installed_solvers()}")
     n = form.n
-    X = cp.Variable((n, n), PSD=True)
-    cons = [cp.trace(form.A[i] @ X) == form.b[i] for i in range(form.m)]
-    prob = cp.Problem(cp.Minimize(cp.trace(C0 @ X)), cons)
+    lam_var = cp.Variable(form.m)
+    S = C0 - sum(lam_var[i] * form.A[i] for i in range(form.m))
+    lmi = 0.5 * (S + S.T) >> 0
+    prob = cp.Problem(cp.Maximize(form.b @ lam_var), [lmi])
     opts = {**SOLVER_DEFAULTS.get(solver, {}), **options}
     t0 = time.perf_counter()
     prob.solve(solver=solver, verbose=verbose, **opts)
     wall = time.perf_counter() - t0
     status = str(prob.status)
     ok = status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
-    Xv = np.asarray(X.value) if X.value is not None else np.full((n, n), np.nan)
-    lam = np.array([-float(c.dual_value) if c.dual_value is not None else np.nan for c in cons])
+    Xv = np.asarray(lmi.dual_value) if lmi.dual_value is not None else np.full((n, n), np.nan)
+    lam = np.asarray(lam_var.value, dtype=float) if lam_var.value is not None else np.full(form.m, np.nan)
     stats = prob.solver_stats
     return SDPResult(
         X=0.5 * (Xv + Xv.T),
