@@ -72,6 +72,9 @@ def _cvxpy_solvers():
     return installed_sdp_solvers()
 
 
+_TIGHT_CLARABEL = dict(tol_gap_abs=1e-14, tol_gap_rel=1e-12, tol_feas=1e-12, tol_ktratio=1e-10)
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_clarabel_direct_and_through_cvxpy_agree(seed):
     if "CLARABEL" not in _cvxpy_solvers():
@@ -79,22 +82,25 @@ def test_clarabel_direct_and_through_cvxpy_agree(seed):
     sc = npoint.make_scene(100, 0.5, seed=seed)
     a = npoint.solve(sc.f1, sc.f2)
     b = npoint.solve(sc.f1, sc.f2, backend="cvxpy",
-                     solver_options=dict(solver="CLARABEL", tol_gap_abs=1e-14, tol_gap_rel=1e-12,
-                                         tol_feas=1e-12, tol_ktratio=1e-10))
+                     solver_options=dict(solver="CLARABEL", **_TIGHT_CLARABEL))
     assert b.sdp_value == pytest.approx(a.sdp_value, rel=1e-6)
     assert rot_err(a.R, b.R) < 1e-6
 
 
-@pytest.mark.xfail(strict=True, reason="finding: SCS and SDPA reach ~1e-4 / ~1e-2 relative on "
-                   "these SDPs (optimum ~5e-7·trace C); see docs/notes/sdp-accuracy.md")
+@pytest.mark.xfail(strict=True, reason="finding: SCS (first order) reaches ~1e-5 and SDPA (double "
+                   "precision IPM) ~2e-4 relative on these SDPs, whose optimum is ~5e-7·trace C; "
+                   "docs/notes/sdp-accuracy.md")
 @pytest.mark.parametrize("backend, opts", [("cvxpy", {"solver": "SCS"}), ("sdpa", {})])
 def test_other_backends_agree_to_1e6(backend, opts):
     if backend not in available_backends() or (opts and opts["solver"] not in _cvxpy_solvers()):
         pytest.skip(f"{backend} not installed")
-    sc = npoint.make_scene(100, 0.5, seed=0)
-    a = npoint.solve(sc.f1, sc.f2)
-    b = npoint.solve(sc.f1, sc.f2, backend=backend, solver_options=opts)
-    assert b.sdp_value == pytest.approx(a.sdp_value, rel=1e-6)
+    worst = 0.0
+    for seed in range(3):
+        sc = npoint.make_scene(100, 0.5, seed=seed)
+        a = npoint.solve(sc.f1, sc.f2)
+        b = npoint.solve(sc.f1, sc.f2, backend=backend, solver_options=opts)
+        worst = max(worst, abs(b.sdp_value - a.sdp_value) / a.sdp_value)
+    assert worst <= 1e-6
 
 
 @pytest.mark.parametrize("backend, opts", [("cvxpy", {"solver": "SCS"}), ("sdpa", {})])

@@ -17,7 +17,7 @@ from .base import SDPResult
 
 SOLVER_DEFAULTS = {
     "CLARABEL": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
-    "SCS": {"eps": 1e-9, "max_iters": 100000},
+    "SCS": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 50000},
 }
 
 

@@ -1,8 +1,9 @@
 """SDPA through sdpa-python (the solver of the paper, §7.1); extra ``sdpa``.
 
-sdpa-python solves the conic LP ``min cᵀx s.t. Ax − b ∈ J, x ∈ K`` with dual
-``max bᵀy s.t. c − Aᵀy ∈ K*``. With ``K.s = (n,)`` (x = vec X), ``J.f = m`` (equalities),
-``A`` rows ``vec(Aᵢ)ᵀ`` and ``c = vec(C₀)``, y is exactly λ of Eq. (19).
+sdpa-python solves the conic LP ``min cᵀx s.t. Ax − b ∈ J, x ∈ K``. The relaxation is given
+in its dual (LMI) form (19), SDPA's native form: x = λ free (``K.f = m``) and
+``Σ λᵢ(−Aᵢ) − (−C₀) = Q(λ) ∈ J`` with ``J.s = (n,)``, ``c = −b``; the dual variable of the
+LMI is the primal X of Eq. (18). (The primal form with ``K.s`` was ~50× less accurate.)
 """
 
 from __future__ import annotations
@@ -14,10 +15,10 @@ import numpy as np
 from ..formulations import Formulation
 from .base import SDPResult
 
-DEFAULTS = {"epsilonStar": 1e-8, "epsilonDash": 1e-8}
-"""SDPA (double precision) reports ``pdFEAS`` and "primal < dual" below 1e-8 on these
-problems; its tolerances are relative to max(1, |objective|), so values ~5e-7 are only
-accurate to ~1e-2 relative (docs/notes/sdp-accuracy.md)."""
+DEFAULTS = {"epsilonStar": 1e-9, "epsilonDash": 1e-9}
+"""SDPA's tolerances are relative to max(1, |objective|), so with objective values ~5e-7
+(C of unit trace, 0.5 px) the SDP value is accurate to only ~2e-4 relative at 1e-9, and
+~2e-2 at SDPA's default 1e-7 (docs/notes/sdp-accuracy.md)."""
 
 
 def check_available() -> None:
@@ -29,19 +30,19 @@ def solve(form: Formulation, C0: np.ndarray, *, verbose: bool = False, **options
     import sdpap
 
     n, m = form.n, form.m
-    A = sp.csr_matrix(form.A.reshape(m, n * n))
-    b = sp.csr_matrix(form.b.reshape(m, 1))
-    c = sp.csr_matrix(C0.reshape(n * n, 1))
-    K = sdpap.SymCone(s=(n,))
-    J = sdpap.SymCone(f=m)
+    A = sp.csc_matrix(-form.A.reshape(m, n * n).T)
+    b = sp.csc_matrix(-C0.reshape(n * n, 1))
+    c = sp.csc_matrix(-form.b.reshape(m, 1))
+    K = sdpap.SymCone(f=m)
+    J = sdpap.SymCone(s=(n,))
     opts = {**DEFAULTS, **options}
     if not verbose:
         opts.setdefault("print", "no")
     t0 = time.perf_counter()
     x, y, info, timeinfo, sdpainfo = sdpap.solve(A, b, c, K, J, opts)
     wall = time.perf_counter() - t0
-    X = np.asarray(x.todense() if sp.issparse(x) else x, dtype=float).reshape(n, n)
-    lam = np.asarray(y.todense() if sp.issparse(y) else y, dtype=float).ravel()
+    lam = np.asarray(x.todense() if sp.issparse(x) else x, dtype=float).ravel()
+    X = np.asarray(y.todense() if sp.issparse(y) else y, dtype=float).reshape(n, n)
     phase = str(sdpainfo.get("phasevalue", info.get("phasevalue", "")))
     return SDPResult(
         X=0.5 * (X + X.T),
