@@ -14,6 +14,7 @@ both the paper's counts and the homogenised SDP sizes.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
 import numpy as np
 
 from .geometry import essential, skew

@@ -47,7 +47,9 @@ class Correspondences:
 def _suffix(path: Path) -> str:
     s = path.suffix.lower()
     if s not in FORMATS:
-        raise ValueError(f"{path}: unsupported format {s or '(none)'}; use one of {', '.join(FORMATS)}")
+        raise ValueError(
+            f"{path}: unsupported format {s or '(none)'}; use one of {', '.join(FORMATS)}"
+        )
     return s
 
 
@@ -196,7 +198,8 @@ def save(path: str | Path, f1, f2, *, weights=None, R_gt=None, t_gt=None, extra=
         path.write_text(json.dumps({k: np.asarray(v).tolist() for k, v in data.items()}) + "\n")
     else:
         cols = _BEARING_COLS + (["weight"] if weights is not None else [])
-        body = np.column_stack([data["f1"], data["f2"]] + ([data["weights"]] if weights is not None else []))
+        parts = [data["f1"], data["f2"]] + ([data["weights"]] if weights is not None else [])
+        body = np.column_stack(parts)
         with path.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(cols)

@@ -98,7 +98,8 @@ def refine(
     g_norm = np.inf
     it = 0
     converged = False
-    for it in range(1, max_iter + 1):
+    while it < max_iter:
+        it += 1
         B = _tangent_basis(t)
         J, T = _derivatives(R, t, B)
         r = L @ (skew(t) @ R).ravel()

@@ -9,7 +9,8 @@ from npoint.synthetic import make_scene
 def test_C_matches_loop_of_kronecker_products(rng):
     f1, f2 = rng.normal(size=(30, 3)), rng.normal(size=(30, 3))
     w = rng.uniform(0, 2, size=30)
-    C_loop = sum(wi * np.outer(np.kron(a, b), np.kron(a, b)) for a, b, wi in zip(f1, f2, w))
+    rows = zip(f1, f2, w, strict=True)
+    C_loop = sum(wi * np.outer(np.kron(a, b), np.kron(a, b)) for a, b, wi in rows)
     np.testing.assert_allclose(data_matrix(f1, f2, w), C_loop, rtol=1e-13, atol=1e-13)
 
 
@@ -18,7 +19,8 @@ def test_quadratic_form_equals_sum_of_squared_residuals(rng):
     sc = make_scene(40, 1.0, seed=2)
     E = rng.normal(size=(3, 3))
     C = data_matrix(sc.f1, sc.f2)
-    assert E.ravel() @ C @ E.ravel() == pytest.approx(np.sum(residuals(sc.f1, sc.f2, E) ** 2), rel=1e-12)
+    expected = np.sum(residuals(sc.f1, sc.f2, E) ** 2)
+    assert E.ravel() @ C @ E.ravel() == pytest.approx(expected, rel=1e-12)
 
 
 def test_scaling_is_undone():

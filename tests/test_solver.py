@@ -64,6 +64,7 @@ def test_paper_exact_mode_is_rounded_sdp():
 
 # ---------------------------------------------------------------- backends and formulations
 
+
 def _cvxpy_solvers():
     if "cvxpy" not in available_backends():
         return []
@@ -81,15 +82,19 @@ def test_clarabel_direct_and_through_cvxpy_agree(seed):
         pytest.skip("cvxpy without CLARABEL")
     sc = npoint.make_scene(100, 0.5, seed=seed)
     a = npoint.solve(sc.f1, sc.f2)
-    b = npoint.solve(sc.f1, sc.f2, backend="cvxpy",
-                     solver_options=dict(solver="CLARABEL", **_TIGHT_CLARABEL))
+    b = npoint.solve(
+        sc.f1, sc.f2, backend="cvxpy", solver_options=dict(solver="CLARABEL", **_TIGHT_CLARABEL)
+    )
     assert b.sdp_value == pytest.approx(a.sdp_value, rel=1e-6)
     assert rot_err(a.R, b.R) < 1e-6
 
 
-@pytest.mark.xfail(strict=True, reason="finding: SCS (first order) reaches ~1e-5 and SDPA (double "
-                   "precision IPM) ~2e-4 relative on these SDPs, whose optimum is ~5e-7·trace C; "
-                   "docs/notes/sdp-accuracy.md")
+@pytest.mark.xfail(
+    strict=True,
+    reason="finding: SCS (first order) reaches ~1e-5 and SDPA (double "
+    "precision IPM) ~2e-4 relative on these SDPs, whose optimum is ~5e-7·trace C; "
+    "docs/notes/sdp-accuracy.md",
+)
 @pytest.mark.parametrize("backend, opts", [("cvxpy", {"solver": "SCS"}), ("sdpa", {})])
 def test_other_backends_agree_to_1e6(backend, opts):
     if backend not in available_backends() or (opts and opts["solver"] not in _cvxpy_solvers()):
@@ -139,6 +144,7 @@ def test_formulations_noisy_relaxation_ordering(seed):
 
 
 # ---------------------------------------------------------------- weights
+
 
 def test_unit_weights_equal_unweighted():
     sc = npoint.make_scene(60, 1.0, seed=5)
@@ -207,6 +213,7 @@ def test_scaling_bearings_changes_nothing(seed, s1, s2):
 
 # ---------------------------------------------------------------- degenerate geometry
 
+
 def test_pure_rotation_is_flagged_and_rotation_recovered():
     sc = npoint.make_scene(100, 0.5, seed=11, translation_length=0.0)
     est = npoint.solve(sc.f1, sc.f2)
@@ -228,13 +235,24 @@ def test_planar_scene_does_not_crash():
 
 # ---------------------------------------------------------------- bad input
 
+
 @pytest.mark.parametrize(
     "f1, f2, exc, msg",
     [
         (np.ones((7, 3)), np.ones((7, 3)), ValueError, "at least 8"),
         (np.ones((10, 2)), np.ones((10, 2)), ValueError, r"shape \(N, 3\)"),
-        (np.r_[np.ones((9, 3)), [[np.nan, 1, 1]]], np.ones((10, 3)), ValueError, "f1 row 9 contains NaN"),
-        (np.ones((10, 3)), np.r_[np.ones((9, 3)), [[0, 0, 0]]], ValueError, "f2 row 9 is a zero vector"),
+        (
+            np.r_[np.ones((9, 3)), [[np.nan, 1, 1]]],
+            np.ones((10, 3)),
+            ValueError,
+            "f1 row 9 contains NaN",
+        ),
+        (
+            np.ones((10, 3)),
+            np.r_[np.ones((9, 3)), [[0, 0, 0]]],
+            ValueError,
+            "f2 row 9 is a zero vector",
+        ),
         (np.ones((10, 3)), np.ones((11, 3)), ValueError, "same shape"),
         ("abc", np.ones((10, 3)), TypeError, "numeric"),
     ],

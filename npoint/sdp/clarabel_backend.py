@@ -14,6 +14,7 @@ svec of C₀ plus clarabel's own setup and iterations.
 from __future__ import annotations
 
 import time
+
 import numpy as np
 
 from ..formulations import Formulation

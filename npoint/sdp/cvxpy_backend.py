@@ -28,7 +28,8 @@ def check_available() -> None:
 def installed_sdp_solvers() -> list[str]:
     import cvxpy as cp
 
-    return [s for s in cp.installed_solvers() if s in ("CLARABEL", "SCS", "MOSEK", "CVXOPT", "SDPA", "COPT")]
+    sdp_capable = ("CLARABEL", "SCS", "MOSEK", "CVXOPT", "SDPA", "COPT")
+    return [s for s in cp.installed_solvers() if s in sdp_capable]
 
 
 def solve(
@@ -50,7 +51,7 @@ def solve(
     status = str(prob.status)
     ok = status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
     Xv = np.asarray(lmi.dual_value) if lmi.dual_value is not None else np.full((n, n), np.nan)
-    lam = np.asarray(lam_var.value, dtype=float) if lam_var.value is not None else np.full(form.m, np.nan)
+    lam = np.full(form.m, np.nan) if lam_var.value is None else np.asarray(lam_var.value, float)
     stats = prob.solver_stats
     return SDPResult(
         X=0.5 * (Xv + Xv.T),

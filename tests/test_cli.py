@@ -1,0 +1,124 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from npoint import io
+from npoint.cli import main
+from npoint.synthetic import make_scene
+
+
+def run(*args):
+    """The real console entry point in a subprocess (stderr and exit status as a user sees)."""
+    p = subprocess.run([sys.executable, "-m", "npoint.cli", *args], capture_output=True, text=True)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_demo_prints_pose_errors_and_diagnostics(capsys):
+    assert main(["demo", "--n", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "error vs ground truth" in out and "rank diagnostic" in out and "time:" in out
+
+
+@pytest.mark.parametrize("ext", [".npz", ".json", ".csv"])
+def test_synth_then_solve_roundtrip(tmp_path, ext, capsys):
+    f = tmp_path / f"scene{ext}"
+    assert main(["synth", "--n", "40", "--noise", "0", "--seed", "3", "-o", str(f)]) == 0
+    data = io.load(f)
+    sc = make_scene(40, 0.0, seed=3)
+    np.testing.assert_allclose(data.f1, sc.f1, atol=1e-12)
+    out_json = tmp_path / "est.json"
+    assert main(["solve", str(f), "--json", str(out_json)]) == 0
+    est = json.loads(out_json.read_text())
+    R = np.array(est["R"])
+    assert np.linalg.norm(R - sc.R) < 1e-8
+    if ext != ".csv":
+        assert "ε_rot" in capsys.readouterr().out  # ground truth travels with npz/json
+
+
+def test_pixel_csv_with_K(tmp_path):
+    sc = make_scene(30, 0.0, seed=4, fov_deg=90.0)
+    K = np.array([[800.0, 0, 320], [0, 800, 240], [0, 0, 1]])
+    x1 = (sc.f1 / sc.f1[:, 2:]) @ K.T
+    x2 = (sc.f2 / sc.f2[:, 2:]) @ K.T
+    f = tmp_path / "px.csv"
+    f.write_text(
+        "x1_u,x1_v,x2_u,x2_v\n"
+        + "\n".join(",".join(f"{v:.17g}" for v in row) for row in np.c_[x1[:, :2], x2[:, :2]])
+        + "\n"
+    )
+    data = io.load(f, K=io.parse_K("800,800,320,240"))
+    np.testing.assert_allclose(data.f1, sc.f1, atol=1e-12)
+    code, out, err = run("solve", str(f), "--K", "800,800,320,240")
+    assert code == 0, err
+
+
+def _write(tmp_path, name, **arrays):
+    p = tmp_path / name
+    np.savez(p, **arrays)
+    return p
+
+
+@pytest.mark.parametrize(
+    "setup, msg",
+    [
+        (lambda d: d / "missing.npz", "no such file"),
+        (lambda d: _write(d, "short.npz", f1=np.ones((5, 3)), f2=np.ones((5, 3))), "at least 8"),
+        (
+            lambda d: _write(d, "shape.npz", f1=np.ones((9, 2)), f2=np.ones((9, 2))),
+            r"shape \(N, 3\)",
+        ),
+        (
+            lambda d: _write(
+                d, "nan.npz", f1=np.r_[np.ones((8, 3)), [[np.nan, 0, 1]]], f2=np.ones((9, 3))
+            ),
+            "f1 row 8 contains NaN",
+        ),
+        (
+            lambda d: _write(
+                d, "inf.npz", f1=np.ones((9, 3)), f2=np.r_[np.ones((8, 3)), [[np.inf, 0, 1]]]
+            ),
+            "f2 row 8 contains NaN or inf",
+        ),
+        (
+            lambda d: _write(
+                d, "zero.npz", f1=np.r_[np.ones((8, 3)), [[0, 0, 0]]], f2=np.ones((9, 3))
+            ),
+            "f1 row 8 is a zero vector",
+        ),
+        (
+            lambda d: _write(
+                d, "sing.npz", x1=np.ones((9, 2)), x2=np.ones((9, 2)), K=np.zeros((3, 3))
+            ),
+            "K is singular",
+        ),
+        (lambda d: _write(d, "noK.npz", x1=np.ones((9, 2)), x2=np.ones((9, 2))), "need K"),
+        (lambda d: _write(d, "keys.npz", a=np.ones(3)), "expected arrays f1, f2"),
+        (lambda d: (d / "bad.txt").write_text("x") and d / "bad.txt", "unsupported format"),
+        (lambda d: (d / "bad.json").write_text("{") and d / "bad.json", "invalid JSON"),
+    ],
+)
+def test_bad_input_one_line_on_stderr(tmp_path, setup, msg):
+    path = setup(tmp_path)
+    code, out, err = run("solve", str(path))
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("npoint: error:"), err
+    assert __import__("re").search(msg, lines[0]), lines[0]
+    assert "Traceback" not in err
+
+
+def test_bad_option_is_one_line():
+    code, _, err = run("solve", "x.npz", "--backend", "nope")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_api_raises_same_message(tmp_path):
+    p = _write(tmp_path, "short.npz", f1=np.ones((5, 3)), f2=np.ones((5, 3)))
+    import npoint
+
+    d = io.load(p)
+    with pytest.raises(ValueError, match="at least 8"):
+        npoint.solve(d.f1, d.f2)
