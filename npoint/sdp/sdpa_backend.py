@@ -8,6 +8,9 @@ LMI is the primal X of Eq. (18). (The primal form with ``K.s`` was ~50× less ac
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import time
 
 import numpy as np
@@ -25,6 +28,21 @@ def check_available() -> None:
     import sdpap  # noqa: F401
 
 
+@contextlib.contextmanager
+def _silenced_stdout():
+    """SDPA's C++ core prints warnings straight to file descriptor 1; send them to devnull."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
 def solve(form: Formulation, C0: np.ndarray, *, verbose: bool = False, **options) -> SDPResult:
     import scipy.sparse as sp
     import sdpap
@@ -39,7 +57,8 @@ def solve(form: Formulation, C0: np.ndarray, *, verbose: bool = False, **options
     if not verbose:
         opts.setdefault("print", "no")
     t0 = time.perf_counter()
-    x, y, info, timeinfo, sdpainfo = sdpap.solve(A, b, c, K, J, opts)
+    with contextlib.nullcontext() if verbose else _silenced_stdout():
+        x, y, info, timeinfo, sdpainfo = sdpap.solve(A, b, c, K, J, opts)
     wall = time.perf_counter() - t0
     lam = np.asarray(x.todense() if sp.issparse(x) else x, dtype=float).ravel()
     X = np.asarray(y.todense() if sp.issparse(y) else y, dtype=float).reshape(n, n)
