@@ -8,7 +8,11 @@ both the paper's counts and the homogenised SDP sizes.
 * ``zhao``: Eq. (11)/(12) — x = [e; t] ∈ R¹², 7 constraints (the default);
 * ``ert``: Eq. (10) — x = [e; vec(R); t; y] ∈ R²², E = [t]×R, R ∈ SO(3) by 20 quadratic
   constraints (RᵀR = I, RRᵀ = I less the redundant trace, rᵢ × rⱼ = r_k), ‖t‖ = 1;
-* ``eg``: Eq. (37) of Appendix A — x = [e; g; y] ∈ R¹⁶ with G = EEᵀ, tr G = 2, GE = E.
+* ``eg``: Eq. (37) of Appendix A — x = [e; g; y] ∈ R¹⁶ with G = EEᵀ, tr G = 2, GE = E;
+* ``right``: EᵀE = [q]×[q]×ᵀ, ‖q‖ = 1, q = Rᵀt (the mirror of (11)); x = [e; q];
+* ``both``: the constraints of ``zhao`` and ``right`` together; x = [e; t; q] ∈ R¹⁵;
+* ``adjugate``: ``both`` plus adj(E) = q tᵀ (García-Salguero, Briales, González-Jiménez,
+  "A Tighter Relaxation for the Relative Pose Problem Between Cameras", JMIV 2022).
 """
 
 from __future__ import annotations
@@ -67,6 +71,11 @@ class Formulation:
     paper_constraints: int
     t_slice: slice | None
     homogenising_index: int | None
+    feasible_norm2: int
+    """An upper bound of ‖x‖² on the feasible set (exact for all but ``eg``), used to turn
+    Q(λ) ⪰ −δI into the bound f* ≥ bᵀλ − δ·feasible_norm2 (DESIGN.md, Certificates)."""
+    blocks: tuple[slice, ...] = ()
+    """The variable blocks whose signs may be flipped independently (see :meth:`sign_orbit`)."""
     description: str = field(default="", compare=False)
 
     @property
@@ -105,6 +114,23 @@ class Formulation:
         w, V = np.linalg.eigh(X[self.t_slice, self.t_slice])
         return V[:, -1]
 
+    def sign_orbit(self, x: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+        """All block-sign flips of ``x`` that stay feasible (rows), ``x`` first.
+
+        They have the same cost as x, so at a certified optimum Q(λ) annihilates every one of
+        them: their span is the *known* null space of Q.
+        """
+        out = [x]
+        k = len(self.blocks)
+        for mask in range(1, 2**k):
+            y = x.copy()
+            for b in range(k):
+                if mask >> b & 1:
+                    y[self.blocks[b]] *= -1
+            if np.abs(self.constraint_values(y)).max() <= tol * max(1.0, np.abs(x).max() ** 2):
+                out.append(y)
+        return np.array(out)
+
     def summary(self) -> dict:
         return {
             "name": self.name,
@@ -139,6 +165,7 @@ def _zhao() -> Formulation:
     return Formulation(
         "zhao", "(11)", 12, np.array(B.A), np.array(B.b), tuple(B.names),
         paper_variables=12, paper_constraints=7, t_slice=slice(9, 12), homogenising_index=None,
+        feasible_norm2=3, blocks=(slice(0, 9), slice(9, 12)),
         description="EEᵀ = [t]×[t]×ᵀ, tᵀt = 1 (Theorem 1)",
     )
 
@@ -185,6 +212,7 @@ def _ert() -> Formulation:
     return Formulation(
         "ert", "(10)", n, np.array(B.A), np.array(B.b), tuple(B.names),
         paper_variables=21, paper_constraints=30, t_slice=slice(18, 21), homogenising_index=y,
+        feasible_norm2=7, blocks=(slice(0, 9), slice(9, 18), slice(18, 21), slice(21, 22)),
         description="E = [t]×R, R ∈ SO(3), t ∈ S² (homogenised with y² = 1)",
     )
 
@@ -221,7 +249,66 @@ def _eg() -> Formulation:
     return Formulation(
         "eg", "(37)", n, np.array(B.A), np.array(B.b), tuple(B.names),
         paper_variables=15, paper_constraints=16, t_slice=None, homogenising_index=y,
+        feasible_norm2=5, blocks=(slice(0, 9), slice(9, 15), slice(15, 16)),
         description="G = EEᵀ, trace G = 2, GE = E (Proposition 2; homogenised with y² = 1)",
+    )
+
+
+def _add_gram_constraints(B: _Builder, v, label: str, transpose: bool) -> None:
+    """Entries of EEᵀ − [v]×[v]×ᵀ (or EᵀE − … when ``transpose``), with [v]×[v]×ᵀ = ‖v‖²I − vvᵀ."""
+    for i, j in _PAIRS:
+        A = B.new(f"({label} - [{'q' if transpose else 't'}]x[.]xᵀ)_{i + 1}{j + 1}")
+        for k in range(3):
+            a, b_ = ((_e(k, i), _e(k, j)) if transpose else (_e(i, k), _e(j, k)))
+            B.add(A, a, b_, 1.0)
+        if i == j:
+            for k in range(3):
+                if k != i:
+                    B.add(A, v(k), v(k), -1.0)
+        else:
+            B.add(A, v(i), v(j), 1.0)
+    A = B.new(f"{'q' if transpose else 't'}ᵀ{'q' if transpose else 't'} - 1", 1.0)
+    for k in range(3):
+        B.add(A, v(k), v(k), 1.0)
+
+
+def _right() -> Formulation:
+    """EᵀE = [q]×[q]×ᵀ, qᵀq = 1 with q = Rᵀt: the mirror of Eq. (11); x = [e; q]."""
+    B = _Builder(12)
+    _add_gram_constraints(B, lambda k: 9 + k, "EᵀE", transpose=True)
+    return Formulation(
+        "right", "(11) mirrored", 12, np.array(B.A), np.array(B.b), tuple(B.names),
+        paper_variables=12, paper_constraints=7, t_slice=slice(9, 12), homogenising_index=None,
+        feasible_norm2=3, blocks=(slice(0, 9), slice(9, 12)),
+        description="EᵀE = [q]×[q]×ᵀ, qᵀq = 1, q = Rᵀt",
+    )
+
+
+def _both(adjugate: bool = False) -> Formulation:
+    """(11) and its mirror together, x = [e; t; q]; with ``adjugate`` also adj(E) = q tᵀ
+    (García-Salguero, Briales & González-Jiménez, JMIV 2022)."""
+    B = _Builder(15)
+    _add_gram_constraints(B, lambda k: 9 + k, "EEᵀ", transpose=False)
+    _add_gram_constraints(B, lambda k: 12 + k, "EᵀE", transpose=True)
+    if adjugate:
+        # adj(E)_ij = cofactor C_ji = E[j+1,i+1]E[j+2,i+2] − E[j+1,i+2]E[j+2,i+1] (cyclic)
+        for i in range(3):
+            for j in range(3):
+                A = B.new(f"(adj(E) - q tᵀ)_{i + 1}{j + 1}")
+                a1, a2 = (j + 1) % 3, (j + 2) % 3
+                b1, b2 = (i + 1) % 3, (i + 2) % 3
+                B.add(A, _e(a1, b1), _e(a2, b2), 1.0)
+                B.add(A, _e(a1, b2), _e(a2, b1), -1.0)
+                B.add(A, 12 + i, 9 + j, -1.0)
+    name = "adjugate" if adjugate else "both"
+    return Formulation(
+        name, "García-Salguero et al. 2022" if adjugate else "(11) + mirror", 15,
+        np.array(B.A), np.array(B.b), tuple(B.names),
+        paper_variables=15, paper_constraints=len(B.b), t_slice=slice(9, 12),
+        homogenising_index=None, feasible_norm2=4,
+        blocks=(slice(0, 9), slice(9, 12), slice(12, 15)),
+        description="EEᵀ = [t]×[t]×ᵀ, EᵀE = [q]×[q]×ᵀ, ‖t‖ = ‖q‖ = 1"
+        + (", adj(E) = q tᵀ" if adjugate else ""),
     )
 
 
@@ -239,8 +326,18 @@ def _lift_eg(R, t):
     return np.concatenate([E.ravel(), [G[i, j] for i, j in _PAIRS], [1.0]])
 
 
-_LIFTS = {"zhao": _lift_zhao, "ert": _lift_ert, "eg": _lift_eg}
-_FACTORIES = {"zhao": _zhao, "ert": _ert, "eg": _eg}
+def _lift_right(R, t):
+    return np.concatenate([essential(R, t).ravel(), R.T @ t])
+
+
+def _lift_both(R, t):
+    return np.concatenate([essential(R, t).ravel(), t, R.T @ t])
+
+
+_LIFTS = {"zhao": _lift_zhao, "ert": _lift_ert, "eg": _lift_eg, "right": _lift_right,
+          "both": _lift_both, "adjugate": _lift_both}
+_FACTORIES = {"zhao": _zhao, "ert": _ert, "eg": _eg, "right": _right, "both": _both,
+              "adjugate": lambda: _both(adjugate=True)}
 ALIASES = {"11": "zhao", "(11)": "zhao", "10": "ert", "(10)": "ert", "37": "eg", "(37)": "eg"}
 _CACHE: dict[str, Formulation] = {}
 

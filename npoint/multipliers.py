@@ -1,0 +1,92 @@
+"""Lagrange multipliers of a QCQP (Eq. (14)) at a feasible point, in floating point.
+
+At a KKT point x̂ of ``min xᵀC₀x s.t. xᵀAᵢx = bᵢ`` the multipliers satisfy stationarity
+``Q(λ) x̂ = 0`` with ``Q(λ) = C₀ − Σ λᵢ Aᵢ`` (Eq. (19)), i.e. ``G λ = C₀ x̂`` with
+``G = [A₁x̂ … A_m x̂]``. When ∇h(x̂) = 2Gᵀ is rank deficient (e.g. μ of Eq. (24) for (11))
+the solutions form an affine family ``λ₀ + N s``; the λ that maximises the smallest
+eigenvalue of Q on the complement of its known null vectors (the feasible sign flips of x̂,
+:meth:`Formulation.sign_orbit`) is found by a tiny SDP. If that eigenvalue is ≥ 0, Q(λ) ⪰ 0
+and x̂ is a global minimiser (Lagrangian duality, DESIGN.md "Certificates").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .formulations import Formulation
+
+
+@dataclass(frozen=True)
+class Multipliers:
+    lam: np.ndarray
+    stationarity_residual: float
+    family_dimension: int
+    min_eig_complement: float
+    spectrum: np.ndarray
+    known_null: np.ndarray
+
+
+def hessian(form: Formulation, C0: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """``Q(λ) = C₀ − Σ λᵢ Aᵢ`` (Eq. (19))."""
+    return C0 - np.tensordot(lam, form.A, axes=1)
+
+
+def _known_null_basis(form: Formulation, x: np.ndarray) -> np.ndarray:
+    orbit = form.sign_orbit(x)
+    U, s, _ = np.linalg.svd(orbit.T, full_matrices=False)
+    return U[:, s > 1e-9 * s[0]]
+
+
+def _maximise_min_eig(form, C0, lam0, N, W) -> np.ndarray:
+    """max τ over s s.t. Wᵀ Q(λ₀ + N s) W ⪰ τ I — a (k+1)-variable SDP, solved by clarabel."""
+    import clarabel
+    import scipy.sparse as sp
+
+    from .sdp.svec import svec
+
+    d = W.shape[1]
+    Q0 = W.T @ hessian(form, C0, lam0) @ W
+    Ms = [W.T @ np.tensordot(N[:, j], form.A, axes=1) @ W for j in range(N.shape[1])]
+    # cone slack: svec(Q0) − Σ sⱼ svec(Mⱼ) − τ svec(I) ∈ PSD
+    A = sp.csc_matrix(np.column_stack([svec(M) for M in Ms] + [svec(np.eye(d))]))
+    q = np.zeros(N.shape[1] + 1)
+    q[-1] = -1.0
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-13
+    k = N.shape[1] + 1
+    sol = clarabel.DefaultSolver(sp.csc_matrix((k, k)), q, A, svec(Q0),
+                                 [clarabel.PSDTriangleConeT(d)], settings).solve()
+    s = np.asarray(sol.x[:-1])
+    if not np.all(np.isfinite(s)):
+        return lam0
+    return lam0 + N @ s
+
+
+def stationary_multipliers(
+    form: Formulation, C0: np.ndarray, x: np.ndarray, *, optimise: bool = True
+) -> Multipliers:
+    """Multipliers from ``Q(λ) x̂ = 0`` at the lifted point ``x``; see the module docstring."""
+    G = np.einsum("kij,j->ik", form.A, x)
+    rhs = C0 @ x
+    lam0, *_ = np.linalg.lstsq(G, rhs, rcond=None)
+    resid = float(np.linalg.norm(G @ lam0 - rhs))
+    N = sla.null_space(G, rcond=1e-10)
+    V = _known_null_basis(form, x)
+    W = sla.null_space(V.T)
+    lam = lam0
+    if optimise and N.shape[1] > 0:
+        cand = _maximise_min_eig(form, C0, lam0, N, W)
+        # keep the candidate only if it improves the full-space bound (degenerate problems,
+        # e.g. noise-free data, make the margin SDP ill-posed)
+        if np.linalg.eigvalsh(hessian(form, C0, cand))[0] >= np.linalg.eigvalsh(
+            hessian(form, C0, lam0)
+        )[0]:
+            lam = cand
+    Q = hessian(form, C0, lam)
+    spectrum = np.linalg.eigvalsh(Q)
+    min_c = float(np.linalg.eigvalsh(W.T @ Q @ W)[0])
+    return Multipliers(lam, resid, N.shape[1], min_c, spectrum, V)
