@@ -1,4 +1,4 @@
-"""The ``npoint`` command: solve, synth, demo.
+"""The ``npoint`` command: solve, synth, demo, certify, check, study.
 
 Errors in the input end the command with one line on stderr and exit status 2.
 """
@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+
+import numpy as np
 
 from . import formulations
 from .sdp.base import BACKENDS
@@ -84,6 +86,148 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def _load_pose(path: str):
+    import json
+    from pathlib import Path
+
+    try:
+        d = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: no such file") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: invalid JSON ({exc.msg})") from None
+    if isinstance(d, dict) and "R" in d and "t" in d:
+        return np.asarray(d["R"], dtype=float), np.asarray(d["t"], dtype=float)
+    if isinstance(d, dict) and "E" in d:
+        return np.asarray(d["E"], dtype=float)
+    raise ValueError(f"{path}: a pose file needs keys R and t, or E")
+
+
+def cmd_certify(args) -> int:
+    from verify import certify
+    from verify.report import write_html
+
+    from . import io
+    from .geometry import rotation_error_deg, translation_error_deg
+    from .problem import residuals
+    from .solver import solve
+
+    K = io.parse_K(args.K) if args.K else None
+    data = io.load(args.input, K=K)
+    est = None
+    if args.pose:
+        pose, origin = _load_pose(args.pose), f"pose file {args.pose}"
+    elif args.pose_from:
+        from .baselines import estimate
+
+        pose = estimate(data.f1, data.f2, method=args.pose_from)
+        pose, origin = (pose.R, pose.t), f"{args.pose_from} (RANSAC baseline)"
+    else:
+        est = solve(data.f1, data.f2, data.weights, formulation=args.formulation
+                    if args.formulation in ("zhao", "right", "both", "adjugate") else "zhao")
+        pose, origin = est, "npoint.solve"
+    cert = certify(data.f1, data.f2, pose, formulation=args.formulation, weights=data.weights)
+    errors = None
+    if data.R_gt is not None and data.t_gt is not None:
+        errors = (rotation_error_deg(data.R_gt, np.asarray(cert.R)),
+                  translation_error_deg(data.t_gt, np.asarray(cert.t)))
+    print(f"input: {data.source} ({data.n} correspondences); pose from {origin}")
+    print(cert.verdict)
+    print(f"cost {cert.cost:.10e}  lower bound {cert.lower_bound:.10e}  "
+          f"λ_min(Q) {cert.min_eig:.2e}")
+    if errors:
+        print(f"error vs ground truth: ε_rot = {errors[0]:.4f}°, ε_tran = {errors[1]:.4f}°")
+    if not cert.certified and est is None:
+        _refute(data, cert, args.formulation)
+    if args.json:
+        cert.save(args.json)
+        print(f"wrote {args.json}")
+    if args.report:
+        if est is None:
+            est = solve(data.f1, data.f2, data.weights)
+        rank = {"ratio_e": est.rank_test.ratio_e, "ratio_t": est.rank_test.ratio_t,
+                "passed": est.rank_test.passed, "threshold": est.rank_test.threshold}
+        from .geometry import essential
+
+        res = residuals(data.f1, data.f2, essential(np.asarray(cert.R), np.asarray(cert.t)))
+        write_html(args.report, cert, source=f"{data.source}; pose from {origin}", n=data.n,
+                   residuals=res, errors=errors, rank=rank)
+        print(f"wrote {args.report}")
+    return 0
+
+
+def _refute(data, cert, formulation: str) -> None:
+    """Certify npoint's own optimum and compare exact costs: a lower certified cost proves
+    the given pose suboptimal."""
+    from fractions import Fraction
+
+    from verify import certify
+
+    from .geometry import rotation_error_deg
+    from .solver import solve
+
+    best = solve(data.f1, data.f2, data.weights)
+    opt = certify(data.f1, data.f2, best, formulation=formulation, weights=data.weights)
+    if not opt.certified:
+        print("npoint's own optimum does not certify either; no refutation")
+        return
+    excess = Fraction(cert.exact["cost"]) - Fraction(opt.exact["cost"])
+    if excess > 0:
+        print(f"REFUTED: a certified global optimum has cost {opt.cost:.10e}; the given pose "
+              f"is worse by {float(excess):.3e} ({float(excess / Fraction(opt.exact['cost'])):.2e}"
+              f" relative) and its rotation differs by "
+              f"{rotation_error_deg(np.asarray(opt.R), np.asarray(cert.R)):.4f}°")
+
+
+def cmd_check(args) -> int:
+    from verify import check
+
+    ok = check(args.certificate)
+    print(f"{args.certificate}: {'valid' if ok else 'INVALID'}")
+    return 0 if ok else 1
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ValueError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def cmd_study(args) -> int:
+    from pathlib import Path
+
+    from verify import study
+
+    out = Path(args.out)
+    if args.plot_only:
+        for p in study.plot(out):
+            print(f"wrote {p}")
+        return 0
+    if args.preset:
+        pr = study.PRESETS[args.preset]
+        tasks = study.tasks(None, None, pr["fov"], pr["motion"], pr["formulation"],
+                            args.trials or pr["trials"], cells=pr["cells"])
+    else:
+        for f in args.formulation.split(","):
+            formulations.get(f)
+        tasks = study.tasks(_floats(args.noise), [int(v) for v in _floats(args.n)],
+                            _floats(args.fov), args.motion.split(","),
+                            args.formulation.split(","), args.trials or 20)
+    print(f"{len(tasks)} trials -> {out}/trials.csv ({args.workers} workers)")
+    study.run(tasks, out, workers=args.workers, progress=not args.quiet)
+    for c in study.summarise(out)["cells"]:
+        print(f"  {c['formulation']:>9} noise {c['noise']:<4g} N {c['n']:<5d} fov {c['fov']:<5g} "
+              f"{c['motion']:<8} certified {c['certified_fraction']:6.1%}  "
+              f"median gap {c['median_relax_gap']:.2e}")
+    try:
+        for p in study.plot(out):
+            print(f"wrote {p}")
+    except ImportError:
+        print("matplotlib not installed: no plots (pip install npoint[plots])")
+    return 0
+
+
 def _add_scene_args(p, n=100, noise=0.5) -> None:
     p.add_argument("--n", type=int, default=n, help=f"number of correspondences (default {n})")
     p.add_argument("--noise", type=float, default=noise,
@@ -111,6 +255,41 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scene_args(y)
     y.add_argument("-o", "--output", required=True, help="output file (.npz, .json or .csv)")
     y.set_defaults(func=cmd_synth)
+
+    c = sub.add_parser("certify", help="prove (or refute) global optimality of a pose")
+    c.add_argument("input", help="correspondences (.npz, .json, .csv)")
+    c.add_argument("--K", help="intrinsics for pixel input: file with key K, or fx,fy,cx,cy")
+    g = c.add_mutually_exclusive_group()
+    g.add_argument("--pose", help="JSON with R and t (e.g. from `npoint solve --json`) or E")
+    g.add_argument("--pose-from", choices=["opencv-5pt", "opencv-7pt", "opencv-8pt", "poselib"],
+                   help="estimate the pose with a RANSAC baseline, then certify it")
+    g.add_argument("--solve", action="store_true", help="solve with npoint first (default)")
+    c.add_argument("--formulation", default="adjugate", choices=formulations.available(),
+                   help="relaxation whose dual certifies (default adjugate, the tightest)")
+    c.add_argument("--json", metavar="OUT", help="write the certificate (exact data) as JSON")
+    c.add_argument("--report", metavar="OUT.html", help="write a human report with plots")
+    c.set_defaults(func=cmd_certify)
+
+    k = sub.add_parser("check", help="re-verify a saved certificate in exact arithmetic")
+    k.add_argument("certificate", help="JSON written by `npoint certify --json`")
+    k.set_defaults(func=cmd_check)
+
+    st = sub.add_parser("study", help="tightness studies over synthetic scenes")
+    stsub = st.add_subparsers(dest="study", required=True, parser_class=_Parser)
+    ti = stsub.add_parser("tightness", help="certified fraction, gaps, σ₂/σ₁ per cell (§7.3)")
+    ti.add_argument("--preset", choices=["paper", "smoke"],
+                    help="paper = the settings of §7.3 (Fig. 11); overrides the grid options")
+    ti.add_argument("--noise", default="0.5", help="pixel noise levels, comma-separated")
+    ti.add_argument("--n", default="100", help="numbers of correspondences, comma-separated")
+    ti.add_argument("--fov", default="360", help="fields of view in degrees, comma-separated")
+    ti.add_argument("--motion", default="random", help="random, forward, sideways (comma list)")
+    ti.add_argument("--formulation", default="zhao,adjugate", help="formulations, comma list")
+    ti.add_argument("--trials", type=int, default=None, help="scenes per cell (default 20)")
+    ti.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    ti.add_argument("--out", default="results/tightness", help="output folder (resumable)")
+    ti.add_argument("--plot-only", action="store_true", help="redraw plots from --out")
+    ti.add_argument("--quiet", action="store_true", help="no progress line")
+    ti.set_defaults(func=cmd_study)
 
     d = sub.add_parser("demo", help="synthesise the paper's default scene, solve, report")
     _add_scene_args(d)

@@ -122,3 +122,67 @@ def test_api_raises_same_message(tmp_path):
     d = io.load(p)
     with pytest.raises(ValueError, match="at least 8"):
         npoint.solve(d.f1, d.f2)
+
+
+def test_certify_check_and_report(tmp_path):
+    f = tmp_path / "s.npz"
+    assert main(["synth", "--n", "60", "--seed", "1", "-o", str(f)]) == 0
+    cj, rep = tmp_path / "c.json", tmp_path / "r.html"
+    code, out, err = run("certify", str(f), "--json", str(cj), "--report", str(rep))
+    assert code == 0, err
+    assert "certified globally optimal" in out
+    assert rep.read_text().count("data:image/png;base64,") == 2
+    code, out, _ = run("check", str(cj))
+    assert code == 0 and "valid" in out
+    d = json.loads(cj.read_text())
+    d["exact"]["cost"] = "1/3"
+    cj.write_text(json.dumps(d))
+    code, out, _ = run("check", str(cj))
+    assert code == 1 and "INVALID" in out
+
+
+def test_certify_refutes_a_perturbed_pose(tmp_path):
+    f = tmp_path / "s.npz"
+    main(["synth", "--n", "60", "--seed", "2", "-o", str(f)])
+    sc = make_scene(60, 0.5, seed=2)
+    from npoint.geometry import so3_exp
+
+    pose = tmp_path / "pose.json"
+    pose.write_text(json.dumps({"R": (sc.R @ so3_exp([0.02, 0, 0])).tolist(), "t": sc.t.tolist()}))
+    code, out, err = run("certify", str(f), "--pose", str(pose))
+    assert code == 0, err
+    assert "NOT certified" in out and "REFUTED" in out
+
+
+@pytest.mark.parametrize(
+    "args, msg",
+    [
+        (["certify", "missing.npz"], "no such file"),
+        (["check", "missing.json"], "no such file"),
+    ],
+)
+def test_certify_bad_input(args, msg):
+    code, _, err = run(*args)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and msg in err
+
+
+def test_certify_bad_pose_file(tmp_path):
+    f = tmp_path / "s.npz"
+    main(["synth", "--n", "20", "-o", str(f)])
+    p = tmp_path / "p.json"
+    p.write_text('{"x": 1}')
+    code, _, err = run("certify", str(f), "--pose", str(p))
+    assert code == 2 and "needs keys R and t" in err
+
+
+def test_study_smoke_is_resumable(tmp_path):
+    out = tmp_path / "st"
+    code, o, err = run("study", "tightness", "--preset", "smoke", "--workers", "1", "--quiet",
+                       "--out", str(out))
+    assert code == 0, err
+    rows = (out / "trials.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 6  # header + 2 formulations × 3 trials
+    code, o2, err = run("study", "tightness", "--preset", "smoke", "--workers", "1", "--quiet",
+                        "--out", str(out))
+    assert code == 0 and len((out / "trials.csv").read_text().strip().splitlines()) == 7
+    assert (out / "certified_heatmap.png").exists() and (out / "summary.json").exists()
