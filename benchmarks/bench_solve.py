@@ -1,4 +1,4 @@
-"""Time npoint.solve per backend (issue: core). Not a test.
+"""Time npoint.solve(method="sdp") per backend (Algorithm 1). Not a test.
 
 Median and p90 wall time per call at N = 100 and 1000 on the paper's scene (§7.2.1, 0.5 px),
 the SDP solver's own reported time inside it, and ratios to the direct clarabel backend
@@ -30,11 +30,13 @@ ROUTES = [
 
 def bench(n: int, trials: int, backend: str, opts: dict, polish: bool) -> dict:
     scenes = [npoint.make_scene(n, 0.5, seed=s) for s in range(trials)]
-    npoint.solve(scenes[0].f1, scenes[0].f2, backend=backend, solver_options=opts)  # warm-up
+    npoint.solve(scenes[0].f1, scenes[0].f2, method="sdp", backend=backend,
+                 solver_options=opts)  # warm-up
     wall, inner, sdp = [], [], []
     for sc in scenes:
         t0 = time.perf_counter()
-        est = npoint.solve(sc.f1, sc.f2, backend=backend, solver_options=opts, polish=polish)
+        est = npoint.solve(sc.f1, sc.f2, method="sdp", backend=backend, solver_options=opts,
+                           polish=polish)
         wall.append(time.perf_counter() - t0)
         inner.append(est.timings["sdp_solver"])
         sdp.append(est.timings["sdp"])

@@ -43,7 +43,8 @@ def main() -> None:
     for seed in range(args.trials):
         sc = npoint.make_scene(args.n, args.noise, seed=seed, fov_deg=args.fov)
         p = Problem.from_bearings(sc.f1, sc.f2)
-        ests = {f: npoint.solve(sc.f1, sc.f2, formulation=f) for f in args.formulations}
+        ests = {f: npoint.solve(sc.f1, sc.f2, method="sdp", formulation=f)
+                for f in args.formulations}
         best = min([best_local(p.C_scaled, rng, args.starts) * p.scale]
                    + [e.cost for e in ests.values()])
         for f, e in ests.items():

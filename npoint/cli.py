@@ -20,12 +20,16 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _add_solver_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--formulation", default="zhao", choices=formulations.available(),
-                   help="QCQP to relax: zhao = Eq. (11) (default), ert = Eq. (10), eg = Eq. (37)")
+    p.add_argument("--method", default="fast", choices=["fast", "sdp"],
+                   help="fast = local solve + certificate, escalating to the SDP when needed "
+                        "(default); sdp = Algorithm 1")
+    p.add_argument("--formulation", default=None, choices=formulations.available(),
+                   help="QCQP: zhao = Eq. (11) (default for --method sdp), ert = (10), "
+                        "eg = (37), right, both, adjugate (default for the fast certificate)")
     p.add_argument("--backend", default="clarabel", choices=BACKENDS,
                    help="SDP solver (default clarabel)")
     p.add_argument("--no-polish", action="store_true",
-                   help="paper-exact Algorithm 1: no local refinement of the rounded pose")
+                   help="with --method sdp: paper-exact Algorithm 1, no local refinement")
 
 
 def _errors_vs_truth(est, R_gt, t_gt) -> str:
@@ -41,8 +45,8 @@ def cmd_solve(args) -> int:
 
     K = io.parse_K(args.K) if args.K else None
     data = io.load(args.input, K=K)
-    est = solve(data.f1, data.f2, data.weights, formulation=args.formulation,
-                backend=args.backend, polish=not args.no_polish)
+    est = solve(data.f1, data.f2, data.weights, method=args.method,
+                formulation=args.formulation, backend=args.backend, polish=not args.no_polish)
     print(f"input: {data.source} ({data.n} correspondences, {data.kind})")
     print(est.summary())
     if data.R_gt is not None and data.t_gt is not None:
@@ -79,8 +83,8 @@ def cmd_demo(args) -> int:
     sc = _scene_from_args(args)
     print(f"synthetic scene of §7.2.1: N = {sc.n}, noise {args.noise} px (focal 800 px), "
           f"seed {args.seed}")
-    est = solve(sc.f1, sc.f2, formulation=args.formulation, backend=args.backend,
-                polish=not args.no_polish)
+    est = solve(sc.f1, sc.f2, method=args.method, formulation=args.formulation,
+                backend=args.backend, polish=not args.no_polish)
     print(est.summary())
     print(_errors_vs_truth(est, sc.R, sc.t))
     return 0
@@ -123,8 +127,7 @@ def cmd_certify(args) -> int:
         pose = estimate(data.f1, data.f2, method=args.pose_from)
         pose, origin = (pose.R, pose.t), f"{args.pose_from} (RANSAC baseline)"
     else:
-        est = solve(data.f1, data.f2, data.weights, formulation=args.formulation
-                    if args.formulation in ("zhao", "right", "both", "adjugate") else "zhao")
+        est = solve(data.f1, data.f2, data.weights)
         pose, origin = est, "npoint.solve"
     cert = certify(data.f1, data.f2, pose, formulation=args.formulation, weights=data.weights)
     errors = None
@@ -143,8 +146,8 @@ def cmd_certify(args) -> int:
         cert.save(args.json)
         print(f"wrote {args.json}")
     if args.report:
-        if est is None:
-            est = solve(data.f1, data.f2, data.weights)
+        if est is None or est.rank_test is None:
+            est = solve(data.f1, data.f2, data.weights, method="sdp")
         rank = {"ratio_e": est.rank_test.ratio_e, "ratio_t": est.rank_test.ratio_t,
                 "passed": est.rank_test.passed, "threshold": est.rank_test.threshold}
         from .geometry import essential

@@ -56,7 +56,7 @@ def _maximise_min_eig(form, C0, lam0, N, W) -> np.ndarray:
     q[-1] = -1.0
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-13
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
     k = N.shape[1] + 1
     sol = clarabel.DefaultSolver(sp.csc_matrix((k, k)), q, A, svec(Q0),
                                  [clarabel.PSDTriangleConeT(d)], settings).solve()
@@ -66,18 +66,66 @@ def _maximise_min_eig(form, C0, lam0, N, W) -> np.ndarray:
     return lam0 + N @ s
 
 
+def _orth_complement(v: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of v⊥ (columns)."""
+    Q, _ = np.linalg.qr(np.column_stack([v, np.eye(len(v))]))
+    return Q[:, 1:len(v)]
+
+
+def _block_target(form, C0, x, lam0, N, fractions=(0.5, 0.25, 0.1)):
+    """Closed-form guess for formulations whose Q is block diagonal (e | auxiliary).
+
+    At the minimum-norm λ₀ the e-block is typically positive on e⊥ with a margin m while
+    the auxiliary block (t, q) is slightly indefinite. Choose s in the family by linear least
+    squares so that the auxiliary block on its complement becomes α·I, α = f·m; keep the best
+    f. Returns (λ, λ_min on the complement of the known null vectors) or None.
+    """
+    n = form.n
+    if np.abs(form.A[:, :9, 9:]).max() > 0 or np.abs(C0[:9, 9:]).max() > 0:
+        return None
+    We, Wa = _orth_complement(x[:9]), _orth_complement(x[9:])
+    Q0 = hessian(form, C0, lam0)
+    m0 = float(np.linalg.eigvalsh(We.T @ Q0[:9, :9] @ We)[0])
+    if m0 <= 0:
+        return None
+    MN = np.tensordot(N.T, form.A, axes=1)
+    Ma = np.einsum("ai,kij,jb->kab", Wa.T, MN[:, 9:, 9:], Wa)
+    T0 = Wa.T @ Q0[9:, 9:] @ Wa
+    d = n - 9 - 1
+    A = Ma.reshape(len(Ma), -1).T
+    best = None
+    for f in fractions:
+        s, *_ = np.linalg.lstsq(A, (T0 - f * m0 * np.eye(d)).ravel(), rcond=None)
+        lam = lam0 + N @ s
+        Q = hessian(form, C0, lam)
+        mn = min(np.linalg.eigvalsh(We.T @ Q[:9, :9] @ We)[0],
+                 np.linalg.eigvalsh(Wa.T @ Q[9:, 9:] @ Wa)[0])
+        if best is None or mn > best[1]:
+            best = (lam, float(mn))
+    return best
+
+
 def stationary_multipliers(
     form: Formulation, C0: np.ndarray, x: np.ndarray, *, optimise: bool = True
 ) -> Multipliers:
-    """Multipliers from ``Q(λ) x̂ = 0`` at the lifted point ``x``; see the module docstring."""
+    """Multipliers from ``Q(λ) x̂ = 0`` at the lifted point ``x``; see the module docstring.
+
+    With ``optimise``, the family is searched first by the closed-form guess of
+    :func:`_block_target` and, only if that leaves Q indefinite, by the tiny SDP.
+    """
     G = np.einsum("kij,j->ik", form.A, x)
     rhs = C0 @ x
-    lam0, *_ = np.linalg.lstsq(G, rhs, rcond=None)
+    U, S, Vt = np.linalg.svd(G, full_matrices=True)
+    r = int(np.count_nonzero(S > 1e-10 * S[0]))
+    lam0 = Vt[:r].T @ ((U[:, :r].T @ rhs) / S[:r])
     resid = float(np.linalg.norm(G @ lam0 - rhs))
-    N = sla.null_space(G, rcond=1e-10)
+    N = Vt[r:].T
     V = _known_null_basis(form, x)
     W = sla.null_space(V.T)
     lam = lam0
+    guess = _block_target(form, C0, x, lam0, N) if optimise and N.shape[1] > 0 else None
+    if guess is not None and guess[1] > 0:
+        lam, optimise = guess[0], False
     if optimise and N.shape[1] > 0:
         cand = _maximise_min_eig(form, C0, lam0, N, W)
         # keep the candidate only if it improves the full-space bound (degenerate problems,

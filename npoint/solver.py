@@ -1,4 +1,11 @@
-"""Algorithm 1 (weighted N-point method) with optional local polishing."""
+"""Relative pose: Algorithm 1 (``method="sdp"``) and the certified fast path (default).
+
+The fast path (``method="fast"``) never calls an interior-point solver on the common route:
+8-point initialisation (or the caller's pose), damped Newton on SO(3) × S² (:mod:`local`),
+then the error-bounded certificate of :mod:`fastcert` for the ``adjugate`` relaxation. Only
+when that does not certify does it escalate: a second local start, then the full SDP of the
+formulation (polished), then it returns the best pose found marked not certified.
+"""
 
 from __future__ import annotations
 
@@ -8,8 +15,9 @@ import numpy as np
 
 from . import formulations
 from .estimate import Estimate, RankTest
+from .fastcert import fast_certificate
 from .geometry import decompose, pure_rotation_statistic, skew, triangulate_depths
-from .local import refine
+from .local import eight_point, refine
 from .problem import Problem
 from .sdp import solve_sdp
 
@@ -31,51 +39,163 @@ class SolverError(RuntimeError):
     """The SDP solver returned no usable solution."""
 
 
+METHODS = ("fast", "sdp")
+
+
+def _check_options(polish, rank_threshold, pure_rotation_threshold, method):
+    if not isinstance(polish, bool):
+        raise TypeError("polish must be True or False")
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    for name, v in (("rank_threshold", rank_threshold),
+                    ("pure_rotation_threshold", pure_rotation_threshold)):
+        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a positive number, got {v!r}")
+
+
 def solve(
     f1,
     f2,
     weights=None,
     *,
-    formulation: str = "zhao",
+    method: str = "fast",
+    formulation: str | None = None,
     backend: str = "clarabel",
     polish: bool = True,
+    certify: bool | None = None,
+    init: tuple[np.ndarray, np.ndarray] | None = None,
     rank_threshold: float = RANK_THRESHOLD,
     pure_rotation_threshold: float = PURE_ROTATION_THRESHOLD,
     solver_options: dict | None = None,
 ) -> Estimate:
-    """Certifiable relative pose from N ≥ 8 bearing correspondences (Algorithm 1).
+    """Certifiably optimal relative pose from N ≥ 8 bearing correspondences.
 
     Parameters
     ----------
     f1, f2 : (N, 3) bearing vectors with ``f1ᵢᵀ E f2ᵢ = 0`` (rows are normalised; a zero or
         non-finite row is a ``ValueError``).
     weights : optional (N,) non-negative weights (Eq. (13)).
-    formulation : ``"zhao"`` (Eq. (11), default), ``"ert"`` (Eq. (10)) or ``"eg"`` (Eq. (37)).
+    method : ``"fast"`` (default: local solve + certificate, escalating when needed) or
+        ``"sdp"`` (Algorithm 1: the relaxation (18) of ``formulation``, rounded by Eq. (20)).
+    formulation : QCQP of the SDP — ``"zhao"`` (Eq. (11), default for ``method="sdp"``),
+        ``"ert"`` (10), ``"eg"`` (37), ``"right"``, ``"both"``, ``"adjugate"`` (default for the
+        fast path's certificate and escalation).
     backend : ``"clarabel"`` (default), ``"cvxpy"`` or ``"sdpa"``.
-    polish : refine the rounded pose by Levenberg–Marquardt on the essential manifold;
-        ``False`` is the paper-exact Algorithm 1.
+    polish : ``method="sdp"`` only: refine the rounded pose by Newton on the essential
+        manifold; ``method="sdp", formulation="zhao", polish=False`` is the paper-exact
+        Algorithm 1.
+    certify : compute the fast certificate (default: True for "fast", False for "sdp").
+    init : ``(R, t)`` to start the local solve from (fast path), e.g. the previous iterate.
     rank_threshold : threshold on σ₂/σ₁ for the rank diagnostic of Theorem 2.
     pure_rotation_threshold : threshold on the pure-rotation statistic (§4.1).
-    solver_options : passed to the backend (tolerances; ``solver=`` for cvxpy).
+    solver_options : passed to the SDP backend (tolerances; ``solver=`` for cvxpy).
 
     Returns
     -------
-    Estimate with E, R, t, the cost of Eq. (7) at the returned pose, the SDP value, the
-    singular values of X_e and X_t, the rank diagnostic, the pure-rotation flag and timings.
+    Estimate with E, R, t, the cost of Eq. (7) at the returned pose, the certificate (fast
+    path), the SDP value and rank diagnostic (SDP path) and timings.
     """
-    if not isinstance(polish, bool):
-        raise TypeError("polish must be True or False")
-    for name, v in (("rank_threshold", rank_threshold),
-                    ("pure_rotation_threshold", pure_rotation_threshold)):
-        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a positive number, got {v!r}")
+    _check_options(polish, rank_threshold, pure_rotation_threshold, method)
     t_start = time.perf_counter()
     prob = Problem.from_bearings(f1, f2, weights)
-    form = formulations.get(formulation)
+    if method == "sdp":
+        form = formulations.get(formulation or "zhao")
+        est = _solve_sdp(prob, form, backend, polish, rank_threshold, pure_rotation_threshold,
+                         solver_options or {}, t_start)
+        if certify:
+            _attach_certificate(est, prob, "adjugate")
+        return est
+    form = formulations.get(formulation or "adjugate")
+    return _solve_fast(prob, form, backend, init, certify is not False, rank_threshold,
+                       pure_rotation_threshold, solver_options or {}, t_start)
+
+
+def _attach_certificate(est: Estimate, prob: Problem, formulation: str) -> None:
+    t0 = time.perf_counter()
+    fc = fast_certificate(prob.C_scaled, prob.scale, est.R, est.t, formulation=formulation)
+    est.certificate = fc.to_dict()
+    est.timings["certify"] = time.perf_counter() - t0
+    est.timings["total"] = est.timings.get("total", 0.0) + est.timings["certify"]
+
+
+def _finish(prob, R, t, pure_rotation_threshold):
+    """Cheirality-consistent (R, t) for E = [t]×R, and the per-pose diagnostics."""
+    E = skew(t) @ R
+    dec = decompose(E, prob.f1, prob.f2)
+    R, t = dec.R, dec.t
+    E = skew(t) @ R
+    stat = pure_rotation_statistic(prob.f1, prob.f2, R)
+    return E, R, t, dec.n_in_front, stat
+
+
+def _second_start(C: np.ndarray, prob: Problem):
+    """A different basin: the second-smallest eigenvector of C projected to the manifold."""
+    _, V = np.linalg.eigh(C)
+    U, _, Vt = np.linalg.svd(V[:, 1].reshape(3, 3))
+    dec = decompose(U @ np.diag([1.0, 1.0, 0.0]) @ Vt, prob.f1, prob.f2)
+    return dec.R, dec.t
+
+
+def _solve_fast(prob, form, backend, init, certify, rank_threshold, pure_rotation_threshold,
+                solver_options, t_start) -> Estimate:
+    C = prob.C_scaled
+    t_built = time.perf_counter()
+    if init is not None:
+        R0, t0 = (np.asarray(v, dtype=float) for v in init)
+    else:
+        dec = decompose(eight_point(C), prob.f1, prob.f2)
+        R0, t0 = dec.R, dec.t
+    cost0 = float(prob.cost(skew(t0 / np.linalg.norm(t0)) @ R0))
+    loc = refine(C, R0, t0)
+    R, t = loc.R, loc.t
+    iterations = loc.iterations
+    t_local = time.perf_counter()
+    path, cert, sdp_est = "fast", None, None
+    if certify:
+        cert = fast_certificate(C, prob.scale, R, t, formulation=form.name)
+        if not cert.certified:
+            loc2 = refine(C, *_second_start(C, prob))
+            iterations += loc2.iterations
+            if loc2.cost < loc.cost:
+                R, t = loc2.R, loc2.t
+            cert2 = fast_certificate(C, prob.scale, R, t, formulation=form.name)
+            path, cert = "fast-second-start", cert2
+        if not cert.certified:
+            sdp_est = _solve_sdp(prob, form, backend, True, rank_threshold,
+                                 pure_rotation_threshold, solver_options, time.perf_counter())
+            if sdp_est.cost < prob.cost(skew(t) @ R):
+                R, t = sdp_est.R, sdp_est.t
+            cert = fast_certificate(C, prob.scale, R, t, formulation=form.name)
+            path = "sdp-escalation" if cert.certified else "uncertified"
+    t_cert = time.perf_counter()
+    E, R, t, n_front, stat = _finish(prob, R, t, pure_rotation_threshold)
+    t_end = time.perf_counter()
+    timings = {"build": t_built - t_start, "local": t_local - t_built,
+               "certify": t_cert - t_local, "total": t_end - t_start}
+    return Estimate(
+        E=E, R=R, t=t, cost=prob.cost(E), cost_before_polish=cost0,
+        sdp_value=None if sdp_est is None else sdp_est.sdp_value,
+        dual_value=None if sdp_est is None else sdp_est.dual_value,
+        singular_values_Xe=None if sdp_est is None else sdp_est.singular_values_Xe,
+        singular_values_Xt=None if sdp_est is None else sdp_est.singular_values_Xt,
+        rank_test=None if sdp_est is None else sdp_est.rank_test,
+        pure_rotation=bool(stat < pure_rotation_threshold), pure_rotation_statistic=stat,
+        n_points=prob.n, n_in_front=n_front, backend=backend if sdp_est else "none",
+        formulation=form.name, polished=True,
+        sdp_status="" if sdp_est is None else sdp_est.sdp_status,
+        sdp_iterations=0 if sdp_est is None else sdp_est.sdp_iterations,
+        timings=timings, local_iterations=iterations, method="fast", path=path,
+        certificate=None if cert is None else cert.to_dict(),
+    )
+
+
+def _solve_sdp(prob, form, backend, polish, rank_threshold, pure_rotation_threshold,
+               solver_options, t_start) -> Estimate:
+    """Algorithm 1: SDP (18) of ``form``, rounding (Eq. (20)), decomposition, polishing."""
     C0 = form.objective(prob.C_scaled)
     t_built = time.perf_counter()
 
-    res = solve_sdp(form, C0, backend, **(solver_options or {}))
+    res = solve_sdp(form, C0, backend, **solver_options)
     t_sdp = time.perf_counter()
     if not np.all(np.isfinite(res.X)):
         raise SolverError(f"{backend} returned no solution (status {res.status})")

@@ -19,7 +19,7 @@ def run(*args):
 def test_demo_prints_pose_errors_and_diagnostics(capsys):
     assert main(["demo", "--n", "50"]) == 0
     out = capsys.readouterr().out
-    assert "error vs ground truth" in out and "rank diagnostic" in out and "time:" in out
+    assert "error vs ground truth" in out and "CERTIFIED" in out and "time:" in out
 
 
 @pytest.mark.parametrize("ext", [".npz", ".json", ".csv"])

@@ -12,14 +12,18 @@ from npoint.problem import Problem
 from npoint.sdp import available_backends
 
 
+@pytest.mark.parametrize("method", ["sdp", "fast"])
 @pytest.mark.parametrize("n", [8, 9, 12, 30, 100, 1000])
 @pytest.mark.parametrize("seed", range(4))
-def test_noise_free_recovery(n, seed):
+def test_noise_free_recovery(n, seed, method):
     sc = npoint.make_scene(n, 0.0, seed=seed)
-    est = npoint.solve(sc.f1, sc.f2)
+    est = npoint.solve(sc.f1, sc.f2, method=method)
     assert rot_err(sc.R, est.R) < 1e-6
     assert tr_err(sc.t, est.t) < 1e-6
-    assert est.rank_test.passed, est.rank_test
+    if method == "sdp":
+        assert est.rank_test.passed, est.rank_test
+    else:
+        assert est.certified and est.path == "fast"
     assert est.cost < 1e-14 * n  # eᵀCe is evaluated to ~eps·trace(C)·‖e‖² = 4.4e-16·N
     assert est.n_in_front == n and not est.pure_rotation
 
@@ -46,7 +50,7 @@ def test_estimate_fields_and_json(tmp_path):
     import json
 
     sc = npoint.make_scene(100, 0.5, seed=0)
-    est = npoint.solve(sc.f1, sc.f2)
+    est = npoint.solve(sc.f1, sc.f2, method="sdp")
     assert est.sdp_value <= est.cost * (1 + 1e-6)  # a relaxation bounds the QCQP from below
     assert est.singular_values_Xe.shape == (9,) and est.singular_values_Xt.shape == (3,)
     d = json.loads(est.to_json(tmp_path / "e.json"))
@@ -57,7 +61,7 @@ def test_estimate_fields_and_json(tmp_path):
 
 def test_paper_exact_mode_is_rounded_sdp():
     sc = npoint.make_scene(100, 0.5, seed=1)
-    est = npoint.solve(sc.f1, sc.f2, polish=False)
+    est = npoint.solve(sc.f1, sc.f2, method="sdp", polish=False)
     assert est.cost == pytest.approx(est.cost_before_polish, rel=1e-14)
     assert est.local_iterations == 0
 
@@ -81,10 +85,9 @@ def test_clarabel_direct_and_through_cvxpy_agree(seed):
     if "CLARABEL" not in _cvxpy_solvers():
         pytest.skip("cvxpy without CLARABEL")
     sc = npoint.make_scene(100, 0.5, seed=seed)
-    a = npoint.solve(sc.f1, sc.f2)
-    b = npoint.solve(
-        sc.f1, sc.f2, backend="cvxpy", solver_options=dict(solver="CLARABEL", **_TIGHT_CLARABEL)
-    )
+    a = npoint.solve(sc.f1, sc.f2, method="sdp")
+    b = npoint.solve(sc.f1, sc.f2, method="sdp", backend="cvxpy",
+                     solver_options=dict(solver="CLARABEL", **_TIGHT_CLARABEL))
     assert b.sdp_value == pytest.approx(a.sdp_value, rel=1e-6)
     assert rot_err(a.R, b.R) < 1e-6
 
@@ -102,8 +105,8 @@ def test_other_backends_agree_to_1e6(backend, opts):
     worst = 0.0
     for seed in range(3):
         sc = npoint.make_scene(100, 0.5, seed=seed)
-        a = npoint.solve(sc.f1, sc.f2)
-        b = npoint.solve(sc.f1, sc.f2, backend=backend, solver_options=opts)
+        a = npoint.solve(sc.f1, sc.f2, method="sdp")
+        b = npoint.solve(sc.f1, sc.f2, method="sdp", backend=backend, solver_options=opts)
         worst = max(worst, abs(b.sdp_value - a.sdp_value) / a.sdp_value)
     assert worst <= 1e-6
 
@@ -113,8 +116,8 @@ def test_other_backends_recover_the_pose(backend, opts):
     if backend not in available_backends() or (opts and opts["solver"] not in _cvxpy_solvers()):
         pytest.skip(f"{backend} not installed")
     sc = npoint.make_scene(100, 0.5, seed=0)
-    a = npoint.solve(sc.f1, sc.f2)
-    b = npoint.solve(sc.f1, sc.f2, backend=backend, solver_options=opts)
+    a = npoint.solve(sc.f1, sc.f2, method="sdp")
+    b = npoint.solve(sc.f1, sc.f2, method="sdp", backend=backend, solver_options=opts)
     assert rot_err(a.R, b.R) < 1e-6  # after polishing both land on the same minimum
     assert b.cost == pytest.approx(a.cost, rel=1e-9)
 
@@ -123,7 +126,7 @@ def test_other_backends_recover_the_pose(backend, opts):
 def test_formulations_noise_free_agree(seed):
     sc = npoint.make_scene(60, 0.0, seed=seed)
     for name in ("zhao", "ert", "eg"):
-        est = npoint.solve(sc.f1, sc.f2, formulation=name)
+        est = npoint.solve(sc.f1, sc.f2, method="sdp", formulation=name)
         # the SDP sees C / trace(C): 1e-8 is relative to trace(C) = N
         assert abs(est.sdp_value) < 1e-8 * 60 and rot_err(sc.R, est.R) < 1e-6
 
@@ -136,7 +139,8 @@ def test_formulations_noisy_relaxation_ordering(seed):
     through y·e), (37) is weaker than (11); every value is a lower bound of the same QCQP.
     """
     sc = npoint.make_scene(100, 0.5, seed=seed)
-    z, eg, ert = (npoint.solve(sc.f1, sc.f2, formulation=f) for f in ("zhao", "eg", "ert"))
+    z, eg, ert = (npoint.solve(sc.f1, sc.f2, method="sdp", formulation=f)
+                  for f in ("zhao", "eg", "ert"))
     best = min(z.cost, eg.cost, ert.cost)
     assert abs(ert.sdp_value) < 1e-3 * best
     assert eg.sdp_value < z.sdp_value * (1 - 1e-4)
@@ -265,8 +269,10 @@ def test_bad_input(f1, f2, exc, msg):
 def test_bad_options():
     sc = npoint.make_scene(20, 0.0, seed=0)
     with pytest.raises(ValueError, match="unknown backend"):
-        npoint.solve(sc.f1, sc.f2, backend="mosek9")
+        npoint.solve(sc.f1, sc.f2, method="sdp", backend="mosek9")
     with pytest.raises(ValueError, match="unknown clarabel option"):
-        npoint.solve(sc.f1, sc.f2, solver_options={"tolerance": 1})
+        npoint.solve(sc.f1, sc.f2, method="sdp", solver_options={"tolerance": 1})
+    with pytest.raises(ValueError, match="unknown method"):
+        npoint.solve(sc.f1, sc.f2, method="magic")
     with pytest.raises(ValueError, match="rank_threshold"):
         npoint.solve(sc.f1, sc.f2, rank_threshold=-1.0)

@@ -69,7 +69,7 @@ def run_trial(task: Task) -> dict:
     t0 = time.perf_counter()
     sc = npoint.make_scene(task.n, task.noise, seed=task.seed, fov_deg=task.fov,
                            motion=task.motion)
-    est = npoint.solve(sc.f1, sc.f2, formulation=task.formulation)
+    est = npoint.solve(sc.f1, sc.f2, method="sdp", formulation=task.formulation)
     cert = certify(sc.f1, sc.f2, est, formulation=task.formulation)
     best = min(est.cost, cert.cost)
     return {
@@ -88,7 +88,9 @@ def run_trial(task: Task) -> dict:
 
 def tasks(noise, n, fov, motion, formulation, trials, cells=None) -> list[Task]:
     out = []
-    grid = cells if cells is not None else [{"noise": a, "n": b} for a, b in itertools.product(noise, n)]
+    grid = cells
+    if grid is None:
+        grid = [{"noise": a, "n": b} for a, b in itertools.product(noise, n)]
     for cell, fv, mo, fo in itertools.product(grid, fov, motion, formulation):
         for seed in range(trials):
             out.append(Task(fo, float(cell["noise"]), int(cell["n"]), float(fv), mo, seed))
@@ -220,7 +222,8 @@ def plot(out: Path) -> list[Path]:
     written.append(p)
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    for ax, key, label in ((axes[0], "ratio_e", "σ₂/σ₁ of X_e"), (axes[1], "ratio_t", "σ₂/σ₁ of X_t")):
+    panels = ((axes[0], "ratio_e", "σ₂/σ₁ of X_e"), (axes[1], "ratio_t", "σ₂/σ₁ of X_t"))
+    for ax, key, label in panels:
         for fo in forms:
             for no in noises:
                 v = np.sort([r[key] for r in rows if r["formulation"] == fo and r["noise"] == no])

@@ -1,0 +1,94 @@
+"""Fast certificate at a local solution, rigorous against floating-point error.
+
+At the pose (R, t) the lifted point x̂ of the ``adjugate`` formulation (the tightest we have:
+it certified 100 % of the paper's scenes where (11) certified ~0 %, docs/notes/certificates.md)
+gives multipliers from stationarity (:mod:`npoint.multipliers`); then, for every feasible x,
+
+    xᵀC₀x = bᵀλ + xᵀQ(λ)x ≥ bᵀλ − r² · max(0, −λ_min(Q(λ))),   r² = ‖x‖² = 4.
+
+λ_min is computed in floating point; the bound is made rigorous by subtracting a bound on
+the error: Q is formed with error ≤ γ·(‖C₀‖_F + Σ|λᵢ|‖Aᵢ‖_F) (γ = (m+2)·u), and LAPACK's
+symmetric eigensolver is backward stable, |λ̂ᵢ − λᵢ| ≤ c·n·u·‖Q‖₂ (we take c = 4). The upper
+bound is the cost at the pose, evaluated in floating point with its own error term, and the
+pose's distance from the manifold (‖RᵀR − I‖, |‖t‖ − 1|) is checked to be at rounding level.
+The exact re-check of ``verify.certify`` stays available for an independent proof.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import formulations
+from .geometry import skew
+from .multipliers import hessian, stationary_multipliers
+
+EPS = np.finfo(float).eps
+TOL_REL = 1e-6
+TOL_ABS = 1e-12
+
+
+@dataclass(frozen=True)
+class FastCertificate:
+    """A floating-point certificate with a rounding-error margin (scaled units × scale)."""
+
+    certified: bool
+    lower_bound: float
+    cost: float
+    gap_abs: float
+    gap_rel: float
+    min_eig: float
+    error_bound: float
+    stationarity_residual: float
+    formulation: str
+    method: str = "float eigenvalues with backward-error bound"
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def fast_certificate(
+    C_scaled: np.ndarray,
+    scale: float,
+    R: np.ndarray,
+    t: np.ndarray,
+    *,
+    formulation: str = "adjugate",
+    tol_rel: float = TOL_REL,
+    tol_abs: float = TOL_ABS,
+) -> FastCertificate:
+    """Certify (R, t) for the data matrix ``C_scaled · scale`` (see the module docstring)."""
+    form = formulations.get(formulation)
+    x = form.lift(R, t)
+    C0 = form.objective(C_scaled)
+    mult = stationary_multipliers(form, C0, x)
+    lam = mult.lam
+    Q = hessian(form, C0, lam)
+    w = np.linalg.eigvalsh(Q)
+    normA = np.sqrt(np.einsum("kij,kij->k", form.A, form.A))
+    form_err = (form.m + 2) * EPS * (np.linalg.norm(C0) + np.abs(lam) @ normA)
+    eig_err = 4 * form.n * EPS * float(np.abs(w).max())
+    err = form_err + eig_err
+    delta = max(0.0, err - float(w[0]))
+    bt_lam = float(form.b @ lam)
+    lower = bt_lam - abs(bt_lam) * form.m * EPS - form.feasible_norm2 * delta
+    e = (skew(t / np.linalg.norm(t)) @ R).ravel()
+    cost = float(e @ C_scaled @ e)
+    manifold = max(np.abs(R.T @ R - np.eye(3)).max(), abs(np.linalg.norm(t) - 1.0))
+    cost_err = 40 * EPS * float(np.abs(C_scaled).sum()) * max(1.0, float(e @ e)) + 4 * manifold
+    upper = cost + cost_err
+    gap = upper - lower
+    rel = gap / upper if upper > 0 else np.inf
+    ok = bool(gap <= tol_abs or rel <= tol_rel) and manifold < 1e-10
+    return FastCertificate(
+        certified=ok,
+        lower_bound=lower * scale,
+        cost=cost * scale,
+        gap_abs=gap * scale,
+        gap_rel=float(rel),
+        min_eig=float(w[0]) * scale,
+        error_bound=err * scale,
+        stationarity_residual=mult.stationarity_residual,
+        formulation=form.name,
+    )
