@@ -2,7 +2,7 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-EXTRAS ?= test,sdpa,baselines,plots,dev
+EXTRAS ?= test,sdpa,baselines,plots,distributed,dev
 comma := ,
 STAMP := $(VENV)/.installed-$(subst $(comma),-,$(EXTRAS))
 
@@ -28,7 +28,9 @@ lint: $(STAMP)
 	$(BIN)/ruff check npoint theory verify tests benchmarks
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[peers]"
 	$(BIN)/python benchmarks/bench_solve.py
+	$(BIN)/python benchmarks/bench_fast.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

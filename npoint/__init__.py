@@ -6,6 +6,7 @@
 from .estimate import Estimate, RankTest
 from .geometry import bearings, essential, rotation_error_deg, translation_error_deg
 from .problem import Problem, data_matrix, residuals
+from .batch import solve_many
 from .solver import SolverError, solve
 from .synthetic import Scene, make_scene
 
@@ -24,5 +25,6 @@ __all__ = [
     "residuals",
     "rotation_error_deg",
     "solve",
+    "solve_many",
     "translation_error_deg",
 ]

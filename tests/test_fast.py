@@ -1,0 +1,148 @@
+"""The certified fast path (local solve + certificate) and the batch API."""
+
+import numpy as np
+import pytest
+from conftest import random_rotation
+
+import npoint
+import verify
+from npoint.geometry import rotation_error_deg as rot_err
+from npoint.geometry import so3_exp
+from npoint.local import eight_point, refine
+from npoint.problem import Problem
+
+
+def _multistart_min(p: Problem, seed: int, starts: int = 15) -> float:
+    rng = np.random.default_rng(seed)
+    best = np.inf
+    for _ in range(starts):
+        loc = refine(p.C_scaled, so3_exp(rng.normal(size=3) * 2.0), rng.normal(size=3),
+                     max_iter=300)
+        best = min(best, loc.cost)
+    return best * p.scale
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("noise, fov", [(0.5, 360.0), (2.0, 60.0)])
+def test_fast_and_sdp_paths_agree_where_both_certify(seed, noise, fov, tmp_path):
+    sc = npoint.make_scene(100, noise, seed=seed, fov_deg=fov)
+    fast = npoint.solve(sc.f1, sc.f2)
+    sdp = npoint.solve(sc.f1, sc.f2, method="sdp", formulation="adjugate", certify=True)
+    if fast.certified and sdp.certified:
+        assert rot_err(fast.R, sdp.R) < 1e-8
+        assert fast.cost == pytest.approx(sdp.cost, rel=1e-10)
+    if fast.certified:
+        cert = verify.certify(sc.f1, sc.f2, fast)
+        assert cert.certified
+        assert verify.check(cert.save(tmp_path / "c.json"))
+
+
+def test_local_solver_converges_to_machine_precision():
+    sc = npoint.make_scene(100, 0.5, seed=1)
+    p = Problem.from_bearings(sc.f1, sc.f2)
+    from npoint.geometry import decompose
+
+    d = decompose(eight_point(p.C_scaled), p.f1, p.f2)
+    loc = refine(p.C_scaled, d.R, d.t)
+    assert loc.converged and loc.gradient_norm < 1e-13 and loc.iterations < 20
+    assert loc.cost <= loc.initial_cost
+
+
+def _adversarial_cases():
+    rng = np.random.default_rng(2024)
+    cases = []
+    for k in range(6):
+        sc = npoint.make_scene(60, 1.0, seed=100 + k)
+        cases.append(("random-rotation", sc, (random_rotation(rng), rng.normal(size=3))))
+    for k in range(3):
+        sc = npoint.make_scene(60, 1.0, seed=200 + k)
+        cases.append(("wrong-translation-sign", sc, (sc.R, -sc.t)))
+    for k in range(3):
+        sc = npoint.make_scene(60, 0.5, seed=300 + k, translation_length=0.02)
+        cases.append(("near-pure-rotation", sc, None))
+    for k in range(3):
+        sc = npoint.make_scene(60, 0.5, seed=400 + k)
+        pts = sc.points.copy()
+        pts[:, 2] = 6.0 + 0.01 * pts[:, 0]
+        f1 = pts / np.linalg.norm(pts, axis=1, keepdims=True)
+        P2 = (pts - 1.0 * sc.t) @ sc.R
+        f2 = P2 / np.linalg.norm(P2, axis=1, keepdims=True)
+        noisy = npoint.make_scene(60, 0.5, seed=400 + k)
+        f1 = f1 + (noisy.f1 - sc.f1) * 0.5
+        sc.f1, sc.f2 = f1, f2
+        cases.append(("planar", sc, (random_rotation(rng), rng.normal(size=3))))
+    return cases
+
+
+@pytest.mark.parametrize("case", _adversarial_cases(), ids=lambda c: c[0])
+def test_adversarial_starts_never_certify_a_non_global_minimum(case):
+    _, sc, init = case
+    est = npoint.solve(sc.f1, sc.f2, init=init)
+    p = Problem.from_bearings(sc.f1, sc.f2)
+    best = min(_multistart_min(p, 7), npoint.solve(sc.f1, sc.f2, method="sdp",
+                                                    formulation="adjugate").cost)
+    if est.certified:
+        assert est.cost <= best * (1 + 1e-6) + 1e-12 * p.scale
+    else:
+        assert est.path == "uncertified"
+
+
+@pytest.mark.parametrize("seed", [0, 1, 3])
+def test_escalation_from_a_local_minimum(seed):
+    """20 px noise, 60° field of view: random starts often end in a local minimum (measured:
+    ~1/3 of starts). The certificate must reject those and the path escalate to the
+    certified global minimum."""
+    sc = npoint.make_scene(20, 20.0, seed=seed, fov_deg=60.0)
+    p = Problem.from_bearings(sc.f1, sc.f2)
+    good = npoint.solve(sc.f1, sc.f2)
+    assert good.certified
+    rng = np.random.default_rng(seed)
+    escalated = 0
+    for _ in range(30):
+        init = (random_rotation(rng), rng.normal(size=3))
+        local = refine(p.C_scaled, *init, max_iter=300).cost * p.scale
+        est = npoint.solve(sc.f1, sc.f2, init=init)
+        if local > good.cost * 1.01:  # the local solve alone is stuck in a worse basin
+            escalated += 1
+            assert est.path != "fast"
+        assert est.certified and est.cost == pytest.approx(good.cost, rel=1e-8)
+    assert escalated > 0
+
+
+def test_solve_many_equals_a_loop_of_solve_on_mixed_sizes():
+    scs = [npoint.make_scene(n, 0.5, seed=s) for s, n in enumerate([8, 12, 30, 100, 100, 250] * 3)]
+    res = npoint.solve_many([s.f1 for s in scs], [s.f2 for s in scs])
+    for sc, r in zip(scs, res, strict=True):
+        e = npoint.solve(sc.f1, sc.f2)
+        assert r.certified == e.certified
+        assert rot_err(e.R, r.R) < 1e-7
+        assert r.cost == pytest.approx(e.cost, rel=1e-9, abs=1e-14 * sc.n)
+
+
+def test_solve_many_weights_and_workers():
+    scs = [npoint.make_scene(40, 1.0, seed=s) for s in range(6)]
+    rng = np.random.default_rng(3)
+    ws = [rng.integers(0, 3, 40).astype(float) + (np.arange(40) < 10) for _ in scs]
+    res = npoint.solve_many([s.f1 for s in scs], [s.f2 for s in scs], ws, workers=2, chunk=2)
+    for sc, w, r in zip(scs, ws, res, strict=True):
+        e = npoint.solve(sc.f1, sc.f2, w)
+        assert rot_err(e.R, r.R) < 1e-7
+
+
+def test_solve_many_bad_input():
+    sc = npoint.make_scene(20, 0.5, seed=0)
+    with pytest.raises(ValueError, match="problem 1: need at least 8"):
+        npoint.solve_many([sc.f1, sc.f1[:5]], [sc.f2, sc.f2[:5]])
+    with pytest.raises(ValueError, match="f1s has 2 problems, f2s has 1"):
+        npoint.solve_many([sc.f1, sc.f1], [sc.f2])
+
+
+def test_solve_many_on_a_local_dask_cluster():
+    distributed = pytest.importorskip("distributed")
+    scs = [npoint.make_scene(50, 0.5, seed=s) for s in range(8)]
+    with distributed.Client(n_workers=2, threads_per_worker=1, processes=True,
+                            dashboard_address=None) as client:
+        res = npoint.solve_many([s.f1 for s in scs], [s.f2 for s in scs], chunk=3,
+                                executor=client.get_executor())
+    for sc, r in zip(scs, res, strict=True):
+        assert rot_err(npoint.solve(sc.f1, sc.f2).R, r.R) < 1e-7
