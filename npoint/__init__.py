@@ -6,6 +6,7 @@
 from .estimate import Estimate, RankTest
 from .geometry import bearings, essential, rotation_error_deg, translation_error_deg
 from .problem import Problem, data_matrix, residuals
+from .robust import RobustEstimate, solve_robust
 from .batch import solve_many
 from .solver import SolverError, solve
 from .synthetic import Scene, make_scene
@@ -16,6 +17,7 @@ __all__ = [
     "Estimate",
     "Problem",
     "RankTest",
+    "RobustEstimate",
     "Scene",
     "SolverError",
     "bearings",
@@ -26,5 +28,6 @@ __all__ = [
     "rotation_error_deg",
     "solve",
     "solve_many",
+    "solve_robust",
     "translation_error_deg",
 ]

@@ -18,6 +18,7 @@ import numpy as np
 from .geometry import skew, so3_exp
 
 _GENERATORS = skew(np.eye(3))  # [g_k]× for the three axes
+_EPS = np.finfo(float).eps
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,9 @@ def _tangent_basis(t: np.ndarray) -> np.ndarray:
     return np.column_stack([b1, np.cross(t, b1)])
 
 
+_SYM_GG = np.array([[0.5 * (Gi @ Gj + Gj @ Gi) for Gj in _GENERATORS] for Gi in _GENERATORS])
+
+
 def _derivatives(R: np.ndarray, t: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First and second derivatives of vec(E) for E(ω, δ) = [t(δ)]× R exp([ω]×).
 
@@ -53,14 +57,15 @@ def _derivatives(R: np.ndarray, t: np.ndarray, B: np.ndarray) -> tuple[np.ndarra
     J (9×5) and T (5×5×9) with T[a, b] = vec(∂²E/∂ξₐ∂ξ_b).
     """
     TR = skew(t) @ R
-    Bx = [skew(B[:, j]) @ R for j in range(2)]
-    J = np.column_stack([(TR @ G).ravel() for G in _GENERATORS] + [M.ravel() for M in Bx])
+    Bx = skew(B.T) @ R  # (2, 3, 3): [b_j]× R
+    J = np.empty((9, 5))
+    J[:, :3] = (TR @ _GENERATORS).reshape(3, 9).T
+    J[:, 3:] = Bx.reshape(2, 9).T
     T = np.zeros((5, 5, 9))
-    for i, Gi in enumerate(_GENERATORS):
-        for j, Gj in enumerate(_GENERATORS):
-            T[i, j] = (TR @ (0.5 * (Gi @ Gj + Gj @ Gi))).ravel()
-        for j in range(2):
-            T[i, 3 + j] = T[3 + j, i] = (Bx[j] @ Gi).ravel()
+    T[:3, :3] = (TR @ _SYM_GG).reshape(3, 3, 9)
+    cross = (Bx[:, None] @ _GENERATORS[None]).reshape(2, 3, 9)  # [b_j]× R [g_i]×
+    T[3:, :3] = cross
+    T[:3, 3:] = np.swapaxes(cross, 0, 1)
     T[3, 3] = T[4, 4] = -TR.ravel()
     return J, T
 
@@ -122,7 +127,11 @@ def refine(
             t_new = t + B @ step[3:]
             t_new /= np.linalg.norm(t_new)
             f_new = _cost(L, R_new, t_new)
-            if f_new <= f:
+            # Near the minimiser f is flat to rounding; a small undamped Newton step is
+            # taken when it does not increase f beyond that noise (quadratic convergence
+            # needs it; the gradient, computed from L·J, stays accurate there).
+            noise_ok = mu == 0.0 and np.linalg.norm(step) < 1e-6 and f_new <= f * (1 + 64 * _EPS)
+            if f_new <= f or noise_ok:
                 improved = True
                 break
             mu = max(10.0 * mu, 1e-10 * scale)

@@ -16,7 +16,13 @@ import numpy as np
 from . import formulations
 from .estimate import Estimate, RankTest
 from .fastcert import fast_certificate
-from .geometry import decompose, pure_rotation_statistic, skew, triangulate_depths
+from .geometry import (
+    decompose,
+    pose_candidates,
+    pure_rotation_statistic,
+    skew,
+    triangulate_depths,
+)
 from .local import eight_point, refine
 from .problem import Problem
 from .sdp import solve_sdp
@@ -142,9 +148,8 @@ def _solve_fast(prob, form, backend, init, certify, rank_threshold, pure_rotatio
     t_built = time.perf_counter()
     if init is not None:
         R0, t0 = (np.asarray(v, dtype=float) for v in init)
-    else:
-        dec = decompose(eight_point(C), prob.f1, prob.f2)
-        R0, t0 = dec.R, dec.t
+    else:  # any of the four factorisations: the cost depends on E only, and _finish
+        R0, t0 = pose_candidates(eight_point(C))[0]  # picks the cheirality at the end
     cost0 = float(prob.cost(skew(t0 / np.linalg.norm(t0)) @ R0))
     loc = refine(C, R0, t0)
     R, t = loc.R, loc.t

@@ -12,6 +12,19 @@ from npoint.local import eight_point, refine
 from npoint.problem import Problem
 
 
+def _resolution_deg(sc, est) -> float:
+    from npoint.local import _derivatives, _tangent_basis
+
+    p = Problem.from_bearings(sc.f1, sc.f2)
+    J, T = _derivatives(est.R, est.t, _tangent_basis(est.t))
+    e = est.E.ravel()
+    Ce = p.C_scaled @ e
+    H = 2 * J.T @ p.C_scaled @ J + 2 * np.einsum("abk,k->ab", T, Ce)
+    f = e @ Ce
+    lam = np.linalg.eigvalsh(H)[0]
+    return float(np.degrees(2 * np.sqrt(2 * 64 * np.finfo(float).eps * f / lam)))
+
+
 def _multistart_min(p: Problem, seed: int, starts: int = 15) -> float:
     rng = np.random.default_rng(seed)
     best = np.inf
@@ -29,8 +42,11 @@ def test_fast_and_sdp_paths_agree_where_both_certify(seed, noise, fov, tmp_path)
     fast = npoint.solve(sc.f1, sc.f2)
     sdp = npoint.solve(sc.f1, sc.f2, method="sdp", formulation="adjugate", certify=True)
     if fast.certified and sdp.certified:
-        assert rot_err(fast.R, sdp.R) < 1e-8
         assert fast.cost == pytest.approx(sdp.cost, rel=1e-10)
+        # Poses agree to 1e-8° unless the minimiser itself is only determined more loosely in
+        # double precision: f is resolved to δf = 64·eps·f, so two points of equal computed
+        # cost may lie 2·√(2δf/λ_min(H)) apart (small fields of view, ~6e-8° seen at 60°).
+        assert rot_err(fast.R, sdp.R) < max(1e-8, _resolution_deg(sc, fast))
     if fast.certified:
         cert = verify.certify(sc.f1, sc.f2, fast)
         assert cert.certified
