@@ -3,11 +3,11 @@
 ``import npoint`` loads numpy and scipy only; SDP solvers are imported when first used.
 """
 
+from .batch import solve_many
 from .estimate import Estimate, RankTest
 from .geometry import bearings, essential, rotation_error_deg, translation_error_deg
 from .problem import Problem, data_matrix, residuals
 from .robust import RobustEstimate, solve_robust
-from .batch import solve_many
 from .solver import SolverError, solve
 from .synthetic import Scene, make_scene
 

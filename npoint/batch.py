@@ -274,7 +274,7 @@ def _solve_all(f1s, f2s, ws, prt, progress) -> list[Estimate]:
     groups: dict[int, list[int]] = {}
     for i, f in enumerate(f1s):
         groups.setdefault(len(f), []).append(i)
-    for N, idx in groups.items():
+    for idx in groups.values():
         f1 = np.stack([f1s[i] for i in idx])
         f2 = np.stack([f2s[i] for i in idx])
         w = None if ws is None else np.stack([ws[i] for i in idx])

@@ -90,6 +90,30 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_robust(args) -> int:
+    from . import io
+    from .geometry import rotation_error_deg, translation_error_deg
+    from .robust import solve_robust
+
+    K = io.parse_K(args.K) if args.K else None
+    data = io.load(args.input, K=K)
+    res = solve_robust(data.f1, data.f2, loss=args.loss)
+    print(f"input: {data.source} ({data.n} correspondences, {data.kind}); loss {res.loss}")
+    print(f"GNC rounds: {res.iterations} ({'converged' if res.converged else 'max_iter'}); "
+          f"inliers: {int(res.inliers.sum())}/{data.n}; time {1e3 * res.total_time:.1f} ms")
+    if not res.success:
+        print(f"FAILED: {res.message}")
+    else:
+        print(res.estimate.summary())
+        if data.R_gt is not None and data.t_gt is not None:
+            print(f"error vs ground truth: ε_rot = {rotation_error_deg(data.R_gt, res.R):.4f}°, "
+                  f"ε_tran = {translation_error_deg(data.t_gt, res.t):.4f}°")
+    if args.json:
+        res.to_json(args.json)
+        print(f"wrote {args.json}")
+    return 0 if res.success else 1
+
+
 def _load_pose(path: str):
     import json
     from pathlib import Path
@@ -258,6 +282,15 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scene_args(y)
     y.add_argument("-o", "--output", required=True, help="output file (.npz, .json or .csv)")
     y.set_defaults(func=cmd_synth)
+
+    rb = sub.add_parser("robust", help="robust N-point method (Algorithm 2) for data with outliers")
+    rb.add_argument("input", help="correspondences (.npz, .json, .csv)")
+    rb.add_argument("--K", help="intrinsics for pixel input: file with key K, or fx,fy,cx,cy")
+    from .losses import LOSSES
+
+    rb.add_argument("--loss", default="welsch", choices=LOSSES, help="M-estimator (default welsch)")
+    rb.add_argument("--json", metavar="OUT", help="write the RobustEstimate as JSON")
+    rb.set_defaults(func=cmd_robust)
 
     c = sub.add_parser("certify", help="prove (or refute) global optimality of a pose")
     c.add_argument("input", help="correspondences (.npz, .json, .csv)")

@@ -18,6 +18,9 @@ _W = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 def skew(v: np.ndarray) -> np.ndarray:
     """``[v]×`` of Eq. (2); ``v`` may be (3,) or (..., 3)."""
     v = np.asarray(v, dtype=float)
+    if v.ndim == 1:
+        x, y, z = v
+        return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     out = np.zeros(v.shape[:-1] + (3, 3))
     out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
     out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
@@ -32,8 +35,10 @@ def essential(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     return skew(t) @ R
 
 
-def check_rotation(R: np.ndarray, *, tol: float = 1e-6) -> np.ndarray:
-    """Return ``R`` as a float (3, 3) array or raise ``ValueError`` if it is not in SO(3)."""
+def check_rotation(R: np.ndarray, *, tol: float = 1e-4) -> np.ndarray:
+    """Return ``R`` as a float (3, 3) array, or raise ``ValueError`` if it is not in SO(3)
+    to ``tol`` (‖RᵀR − I‖_F). Rotations read from files are often orthonormal to ~1e-6
+    only; within ``tol`` R is returned projected onto SO(3) (polar factor)."""
     R = np.asarray(R, dtype=float)
     if R.shape != (3, 3):
         raise ValueError(f"R must have shape (3, 3), got {R.shape}")
@@ -41,7 +46,8 @@ def check_rotation(R: np.ndarray, *, tol: float = 1e-6) -> np.ndarray:
         raise ValueError("R contains NaN or inf")
     if np.linalg.norm(R.T @ R - np.eye(3)) > tol or np.linalg.det(R) < 0:
         raise ValueError("R is not a rotation matrix (RᵀR ≠ I or det R < 0)")
-    return R
+    U, _, Vt = np.linalg.svd(R)
+    return U @ Vt
 
 
 def _unit(v: np.ndarray, name: str) -> np.ndarray:

@@ -40,11 +40,16 @@ def eight_point(C: np.ndarray) -> np.ndarray:
     return U @ np.diag([1.0, 1.0, 0.0]) @ Vt
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _tangent_basis(t: np.ndarray) -> np.ndarray:
     a = np.array([1.0, 0.0, 0.0]) if abs(t[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    b1 = np.cross(t, a)
+    b1 = _cross(t, a)
     b1 /= np.linalg.norm(b1)
-    return np.column_stack([b1, np.cross(t, b1)])
+    return np.column_stack([b1, _cross(t, b1)])
 
 
 _SYM_GG = np.array([[0.5 * (Gi @ Gj + Gj @ Gi) for Gj in _GENERATORS] for Gi in _GENERATORS])

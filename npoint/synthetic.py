@@ -12,6 +12,10 @@ of ``noise_px`` pixels, i.e. ``f ← normalize(f + (σ/focal)(n₁ b₁ + n₂ b
 perturbed independently. Outliers replace the view-2 bearing of a random subset by a random
 direction (inside the field of view when one is set).
 
+``translation_sampling="opengv-cube"`` draws each coordinate of c uniformly in
+[−max, max] instead — what OpenGV's experiment helpers (the code base the paper follows,
+"in a similar manner to [9]") do; baselines are then longer (median ‖c‖ ≈ 2.2 vs 1).
+
 With ``fov_deg < 360`` only points whose bearing lies within ``fov/2`` of the optical axis
 (+z) in *both* views are kept (points are drawn until N are visible).
 """
@@ -79,7 +83,10 @@ def _in_fov(f: np.ndarray, fov_deg: float) -> np.ndarray:
     return f[:, 2] >= np.cos(np.radians(fov_deg) / 2.0)
 
 
-def _translation(rng, motion: str, length: float | None, max_translation: float) -> np.ndarray:
+def _translation(rng, motion: str, length: float | None, max_translation: float,
+                 sampling: str = "uniform-norm") -> np.ndarray:
+    if motion == "random" and sampling == "opengv-cube" and length is None:
+        return rng.uniform(-max_translation, max_translation, size=3)
     if motion == "random":
         d = _unit_vectors(rng, 1)[0]
     elif motion == "forward":
@@ -104,6 +111,7 @@ def make_scene(
     max_euler: float = 0.5,
     depth_range: tuple[float, float] = (4.0, 8.0),
     focal: float = 800.0,
+    translation_sampling: str = "uniform-norm",
 ) -> Scene:
     """Generate one scene of §7.2.1 with N correspondences; seeded and reproducible."""
     if not isinstance(n, (int, np.integer)) or n < 1:
@@ -120,7 +128,9 @@ def make_scene(
         raise ValueError(f"translation_length must be >= 0, got {translation_length!r}")
     rng = _rng(seed)
     R = rotation_from_euler(rng.uniform(-max_euler, max_euler, size=3))
-    c = _translation(rng, motion, translation_length, max_translation)
+    if translation_sampling not in ("uniform-norm", "opengv-cube"):
+        raise ValueError("translation_sampling must be 'uniform-norm' or 'opengv-cube'")
+    c = _translation(rng, motion, translation_length, max_translation, translation_sampling)
 
     pts = np.empty((0, 3))
     for _ in range(10000):

@@ -186,3 +186,16 @@ def test_study_smoke_is_resumable(tmp_path):
                         "--out", str(out))
     assert code == 0 and len((out / "trials.csv").read_text().strip().splitlines()) == 7
     assert (out / "certified_heatmap.png").exists() and (out / "summary.json").exists()
+
+
+def test_robust_cli(tmp_path):
+    f = tmp_path / "s.npz"
+    assert main(["synth", "--n", "100", "--outliers", "0.2", "--seed", "4", "-o", str(f)]) == 0
+    out_json = tmp_path / "r.json"
+    code, out, err = run("robust", str(f), "--loss", "tukey", "--json", str(out_json))
+    assert code == 0, err
+    assert "inliers:" in out and "ε_rot" in out
+    d = json.loads(out_json.read_text())
+    assert d["loss"] == "tukey" and d["success"] is True
+    code, _, err = run("robust", str(f), "--loss", "l0")
+    assert code == 2 and len(err.strip().splitlines()) == 1
