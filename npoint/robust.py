@@ -87,7 +87,7 @@ def solve_robust(
     init=None,
     inner_iter: int = 3,
     min_inliers: int = MIN_INLIERS,
-    certify_every: int = 10,
+    certify_every: int = 0,
 ) -> RobustEstimate:
     """Algorithm 2 with the paper's defaults (τ² from 1e3, /1.3 per round, τ²_min = 6e-7,
     inliers w > 0.1, final unweighted solve on the inliers).
@@ -95,7 +95,9 @@ def solve_robust(
     ``tau_start="auto"`` starts at the τ that makes the loss convex on every residual of the
     unweighted first solve. ``init=(R, t)`` (e.g. a RANSAC pose) replaces step 1: the first
     weights are those of that pose at ``tau_start`` — pair it with a small ``tau_start``. ``method="sdp"`` makes every inner solve Algorithm 1 (slow; the
-    paper-exact mode); ``inner_iter`` caps the Newton iterations of each warm-started inner
+    paper-exact mode). With the fast inner solve, round 1 (and every ``certify_every``-th
+    round when > 0) is the certified global solve of :func:`npoint.solve`; the others are
+    warm-started local solves. ``inner_iter`` caps the Newton iterations of each warm-started inner
     solve (the GNC path needs no full convergence between two small changes of τ). The refit
     uses the certified fast path (``method="fast"``) or
     Algorithm 1 with ``formulation``/``backend`` when ``method="sdp"``.
@@ -159,7 +161,8 @@ def solve_robust(
         tr = np.trace(C)
         if not tr > 0:
             break
-        if method == "fast" and (it - 1) % certify_every:
+        certified_round = it == 1 or (certify_every > 0 and (it - 1) % certify_every == 0)
+        if method == "fast" and not certified_round:
             loc = refine(C / tr, R, t, max_iter=inner_iter)
             R, t = loc.R, loc.t
         elif method == "fast":  # a certified (globally optimal) weighted solve
@@ -196,8 +199,8 @@ def solve_robust(
     k = int(inliers.sum())
     est, success, msg = None, False, ""
     if k < max(MIN_POINTS, min_inliers):
-        msg = (f"only {k} inliers (w > {inlier_weight}) left; need {max(MIN_POINTS, min_inliers)}"
-               " (min_inliers)")
+        need = max(MIN_POINTS, min_inliers)
+        msg = f"only {k} inliers (w > {inlier_weight}) left; need {need} (min_inliers)"
     elif refit:
         est = solve(f1[inliers], f2[inliers], method=method,
                     formulation=formulation, backend=backend, init=(R, t) if method == "fast"
