@@ -95,9 +95,10 @@ def solve_robust(
     ``tau_start="auto"`` starts at the τ that makes the loss convex on every residual of the
     unweighted first solve. ``init=(R, t)`` (e.g. a RANSAC pose) replaces step 1: the first
     weights are those of that pose at ``tau_start`` — pair it with a small ``tau_start``.
-    ``method="sdp"`` makes every inner solve Algorithm 1 (slow; the paper-exact mode). With the fast inner solve, round 1 (and every ``certify_every``-th
-    round when > 0) is the certified global solve of :func:`npoint.solve`; the others are
-    warm-started local solves. ``inner_iter`` caps the Newton iterations of each warm-started inner
+    ``method="sdp"`` makes every inner solve Algorithm 1 (slow; the paper-exact mode).
+    With the fast inner solve, round 1 (and every ``certify_every``-th round when > 0) is
+    the certified global solve of :func:`npoint.solve`; the others are warm-started local
+    solves. ``inner_iter`` caps the Newton iterations of each warm-started inner
     solve (the GNC path needs no full convergence between two small changes of τ). The refit
     uses the certified fast path (``method="fast"``) or
     Algorithm 1 with ``formulation``/``backend`` when ``method="sdp"``.
