@@ -214,6 +214,25 @@ def cmd_check(args) -> int:
     return 0 if ok else 1
 
 
+def cmd_theory(args) -> int:
+    from pathlib import Path
+
+    from theory import report
+
+    recs = report.run(quick=args.quick, only=args.only)
+    if args.only and not recs:
+        raise ValueError(f"no check with id {', '.join(args.only)}")
+    print(report.table(recs))
+    if args.json:
+        report.write_json(args.json, recs)
+        print(f"wrote {args.json}")
+    if args.markdown:
+        Path(args.markdown).write_text(report.markdown(recs))
+        print(f"wrote {args.markdown}")
+    crashed = [r for r in recs if "error" in r.evidence]
+    return 1 if crashed else 0
+
+
 def _floats(text: str) -> list[float]:
     try:
         return [float(v) for v in text.split(",")]
@@ -326,6 +345,13 @@ def build_parser() -> argparse.ArgumentParser:
     ti.add_argument("--plot-only", action="store_true", help="redraw plots from --out")
     ti.add_argument("--quiet", action="store_true", help="no progress line")
     ti.set_defaults(func=cmd_study)
+
+    th = sub.add_parser("theory", help="exact symbolic checks of the paper's claims")
+    th.add_argument("--quick", action="store_true", help="skip the slow symbolic proofs")
+    th.add_argument("--json", metavar="FILE", help="write the records as JSON")
+    th.add_argument("--markdown", metavar="FILE", help="write a Markdown report")
+    th.add_argument("--only", nargs="+", metavar="ID", help="run only these checks")
+    th.set_defaults(func=cmd_theory)
 
     d = sub.add_parser("demo", help="synthesise the paper's default scene, solve, report")
     _add_scene_args(d)

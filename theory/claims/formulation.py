@@ -1,0 +1,203 @@
+"""§3: the parametrisation of the essential manifold and the QCQPs (10), (11), (37)."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from ..model import (
+    C_SYMS,
+    E_SYMS,
+    T_SYMS,
+    Emat,
+    cayley,
+    correspondences,
+    data_matrix,
+    derived_matrices,
+    h_zhao,
+    qcqp,
+    rational_points,
+    rational_pose,
+    skew,
+)
+from ..record import Record, status
+
+PROOF = "proof (all points)"
+EVIDENCE = "evidence (exact sample points)"
+
+
+def check_eq12(h=None) -> Record:
+    """(12a–g) are the entries of EEᵀ − [t]×[t]×ᵀ (upper triangle) and tᵀt − 1."""
+    h = h_zhao() if h is None else h
+    E, t = Emat(), sp.Matrix(T_SYMS)
+    M = E * E.T - skew(t) * skew(t).T
+    want = [M[0, 0], M[1, 1], M[2, 2], M[0, 1], M[0, 2], M[1, 2], (t.T * t)[0] - 1]
+    diffs = [sp.expand(a - b) for a, b in zip(h, want, strict=True)]
+    ok = all(d == 0 for d in diffs)
+    return Record("eq12", "h₁…h₇ of Eq. (12) are the entries of EEᵀ − [t]×[t]×ᵀ and tᵀt − 1",
+                  "Eq. (11), (12)", "symbolic identity (sympy expand)", PROOF, status(ok),
+                  {"nonzero differences": [d for d in diffs if d != 0]})
+
+
+def check_eq8(weighted: bool = True, n: int = 2, swap: bool = False) -> Record:
+    """eᵀCe = Σ wᵢ(fᵢᵀEf′ᵢ)² with C of Eq. (9)/(13), symbolic f, f′, w (``swap`` builds C
+    from f′ ⊗ f instead — a deliberately wrong Kronecker order)."""
+    fs = [sp.Matrix(sp.symbols(f"f{k}_1:4", real=True)) for k in range(n)]
+    gs = [sp.Matrix(sp.symbols(f"g{k}_1:4", real=True)) for k in range(n)]
+    w = sp.symbols(f"w0:{n}", positive=True) if weighted else [1] * n
+    C = data_matrix(list(zip(gs, fs, strict=True)) if swap else list(zip(fs, gs, strict=True)), w)
+    e = sp.Matrix(E_SYMS)
+    lhs = sp.expand((e.T * C * e)[0])
+    rhs = sp.expand(sum(w[k] * ((fs[k].T * Emat() * gs[k])[0]) ** 2 for k in range(n)))
+    ok = sp.expand(lhs - rhs) == 0
+    return Record("eq8", "eᵀCe = Σ wᵢ(fᵢᵀ E f′ᵢ)² with C = Σ wᵢ(fᵢ⊗f′ᵢ)(fᵢ⊗f′ᵢ)ᵀ, e row-major",
+                  "Eq. (8), (9), (13)", "symbolic identity, symbolic bearings and weights",
+                  PROOF + " (identity is termwise, so N = 2 covers every N)", status(ok))
+
+
+def check_thm1_only_if(R=None) -> Record:
+    """E = [t]×R ⇒ EEᵀ = [t]×[t]×ᵀ, for R = cayley(c) symbolic (all of SO(3) but the
+    rotations by π, which follow by continuity) and symbolic t."""
+    R = cayley() if R is None else R
+    t = sp.Matrix(T_SYMS)
+    E = skew(t) * R
+    D = (E * E.T - skew(t) * skew(t).T).applyfunc(lambda x: sp.cancel(sp.together(x)))
+    ok = D == sp.zeros(3, 3)
+    return Record("thm1-only-if", "E = [t]×R, R ∈ SO(3) ⇒ EEᵀ = [t]×[t]×ᵀ (Theorem 1, only if)",
+                  "Theorem 1", "symbolic identity over the Cayley chart of SO(3)", PROOF,
+                  status(ok), {"residual": D if not ok else 0})
+
+
+def check_thm1_charpoly(t=None, claimed=None) -> Record:
+    """det([t]×[t]×ᵀ − σI) = −σ(σ − ‖t‖²)² (in the proof of Theorem 1); ``claimed(σ, ‖t‖²)``
+    is the printed right-hand side."""
+    t = sp.Matrix(T_SYMS) if t is None else t
+    s = sp.Symbol("sigma")
+    lhs = (skew(t) * skew(t).T - s * sp.eye(3)).det()
+    claimed = (lambda s_, n2: -s_ * (s_ - n2) ** 2) if claimed is None else claimed
+    rhs = claimed(s, (t.T * t)[0])
+    ok = sp.expand(lhs - rhs) == 0
+    return Record("thm1-charpoly", "det([t]×[t]×ᵀ − σI) = −σ[σ − (t₁²+t₂²+t₃²)]²",
+                  "Theorem 1 (proof)", "symbolic identity", PROOF, status(ok))
+
+
+def check_thm1_if(samples: int = 4, S=None) -> Record:
+    """EEᵀ = [t]×[t]×ᵀ, ‖t‖ = 1 ⇒ E ∈ M_E. The proof's steps are checked: the eigenvalues of
+    EEᵀ are 1, 1, 0 (char. polynomial above), so E has singular values (1, 1, 0), and such an E
+    factors as [t′]×R with the explicit SVD construction; we construct R exactly at points
+    built *only* from the constraint (E = U diag(1,1,0) Vᵀ with U's last column t, rational
+    orthogonal U, V) and check [t]×R = ±E with R ∈ SO(3)."""
+    W = sp.Matrix([[0, -1, 0], [1, 0, 0], [0, 0, 1]])
+    ok = True
+    ev = {}
+    for k in range(samples):
+        U = cayley((sp.Rational(k + 1, 3), sp.Rational(1, 2), sp.Rational(-1, k + 2)))
+        V = cayley((sp.Rational(-1, 4), sp.Rational(k, 5), sp.Rational(2, 3)))
+        t = U[:, 2]
+        E = U * (sp.diag(1, 1, 0) if S is None else S) * V.T
+        found = False
+        for Rc in (U * W * V.T, U * W.T * V.T):
+            for s in (1, -1):
+                if (skew(s * t) * Rc - E).applyfunc(sp.simplify) == sp.zeros(3, 3) \
+                        and sp.simplify(Rc.det()) == 1:
+                    found = True
+        ok &= found
+        ev[f"sample {k}"] = "factored" if found else "no factorisation"
+    return Record("thm1-if", "EEᵀ = [t]×[t]×ᵀ and tᵀt = 1 ⇒ E ∈ M_E (Theorem 1, if)",
+                  "Theorem 1", "the proof's argument (eigenvalues 1, 1, 0 ⇒ singular values "
+                  "1, 1, 0 ⇒ E = [t]×R by [48, Thm 1]) re-done by explicit exact factorisation",
+                  EVIDENCE + "; the general step is Theorem 1 of [48], not re-proved here",
+                  status(ok), ev)
+
+
+def check_counts(paper=None) -> Record:
+    """Variable and constraint counts of (10), (11), (37) and Table 2."""
+    ev = {}
+    ok = True
+    for name, label in (("zhao", "(11)"), ("ert", "(10)"), ("eg", "(37)")):
+        q = qcqp(name)
+        homog = 1 if name in ("ert", "eg") else 0
+        n_vars, n_cons = q.n - homog, len(q.polys) - homog
+        want = (q.paper_variables, q.paper_constraints) if paper is None else paper[label]
+        ev[label] = f"{n_vars} variables, {n_cons} constraints (paper: {want[0]}, {want[1]})"
+        ok &= (n_vars, n_cons) == tuple(want)
+    # the 20 rotation constraints: RᵀR = I, RRᵀ = I (12) and handedness (9) with one linear
+    # dependency (the traces): the quadratic forms of the full 21 have rank 20
+    from ..model import R_SYMS
+
+    R = sp.Matrix(3, 3, list(R_SYMS))
+    full = [sp.expand(v) for v in (R.T * R - sp.eye(3))]
+    full += [sp.expand(v) for v in (R * R.T - sp.eye(3))]
+    mons = sorted({m for p in full for m in sp.Poly(p, *R_SYMS).monoms()})
+    rows = [[sp.Poly(p, *R_SYMS).coeff_monomial(m) for m in mons] for p in full]
+    rank_orth = sp.Matrix(rows).rank()
+    ev["rank of {RᵀR = I, RRᵀ = I} (18 entries, 12 distinct)"] = rank_orth
+    ok &= rank_orth == 11
+    ev["Table 2, ours"] = f"S^12: 12·13/2 = {12 * 13 // 2} variables, 7 constraints"
+    ev["Table 2, SDP-Briales"] = f"S^40: 40·41/2 = {40 * 41 // 2} variables"
+    ok &= 12 * 13 // 2 == 78 and 40 * 41 // 2 == 820
+    return Record("counts", "(10): 21 variables, 30 constraints; (11): 12 and 7; (37): 15 and 16; "
+                  "Table 2: S¹² has 78 variables, S⁴⁰ 820", "§3.3, Appendix A, Table 2",
+                  "count the model's symbols and polynomials; rank of the rotation constraints",
+                  PROOF, status(ok), ev)
+
+
+def check_same_feasible_set(samples: int = 3, bad_singular_values=(1, 1, sp.Rational(1, 2))
+                            ) -> Record:
+    """(10), (11), (37) describe the same set of E: lifts of exact essential points satisfy
+    all three; an exact non-essential E (singular values 1, 1, 1/2) is infeasible for all."""
+    from ..model import h_eg, h_ert
+
+    ok = True
+    ev = {}
+    for k in range(samples):
+        R, t = rational_pose((sp.Rational(k, 3), sp.Rational(1, 4), sp.Rational(-2, 5)),
+                             (sp.Rational(k + 1, 3), sp.Rational(1, 7)))
+        E = skew(t) * R
+        G = E * E.T
+        vals = h_zhao(list(E), list(t)) + h_ert(list(E), list(R), list(t), 1) \
+            + h_eg(list(E), [G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2]], 1)
+        ok &= all(sp.simplify(v) == 0 for v in vals)
+    U, V = cayley((1, 2, 3)), cayley((sp.Rational(1, 2), 0, -1))
+    Ebad = U * sp.diag(*bad_singular_values) * V.T
+    Gb = Ebad * Ebad.T
+    # (11): EEᵀ has no eigenvalue pattern (1,1,0) → no t works; check trace condition
+    tr = sp.simplify((Ebad * Ebad.T).trace())
+    ev["non-essential E: trace(EEᵀ)"] = tr
+    infeasible_11 = tr != 2  # (11) forces trace(EEᵀ) = 2‖t‖² = 2
+    infeasible_37 = (Gb * Ebad - Ebad).applyfunc(sp.simplify) != sp.zeros(3, 3)
+    ok &= infeasible_11 and infeasible_37
+    ev["lifts feasible for (10), (11), (37)"] = ok
+    return Record("same-feasible-set", "(10), (11) and (37) have the same feasible set of E",
+                  "§3.3, Appendix A", "exact feasible lifts; an exact non-essential E violates "
+                  "(11) (trace) and (37) (GE ≠ E)", EVIDENCE + "; the general statement rests on "
+                  "Theorem 1 and Proposition 2 (checked separately)", status(ok), ev)
+
+
+def check_adjugate(R=None) -> Record:
+    """adj(E) = q tᵀ for E = [t]×R, q = Rᵀt (the extra constraints of the `adjugate`
+    relaxation, García-Salguero et al. 2022)."""
+    R = cayley() if R is None else R
+    t = sp.Matrix(T_SYMS)
+    E = skew(t) * R
+    D = (E.adjugate() - R.T * t * t.T).applyfunc(lambda x: sp.cancel(sp.together(x)))
+    ok = D == sp.zeros(3, 3)
+    return Record("adjugate", "adj(E) = q tᵀ for E = [t]×R and q = Rᵀt", "npoint formulation "
+                  "`adjugate` (JMIV 2022)", "symbolic identity over the Cayley chart", PROOF,
+                  status(ok))
+
+
+def check_matrices_derived(name: str = "zhao") -> Record:
+    """Aᵢ derived as ½∇²hᵢ reproduce hᵢ = xᵀAᵢx − bᵢ exactly (sanity of the derivation)."""
+    q = qcqp(name)
+    A, b = derived_matrices(q.polys, q.variables)
+    x = sp.Matrix(q.variables)
+    ok = all(sp.expand((x.T * Ai * x)[0] - bi - p) == 0 for Ai, bi, p in zip(A, b, q.polys,
+                                                                           strict=True))
+    return Record(f"derived-{name}", f"the polynomials of {name} are homogeneous quadratics "
+                  "plus constants (so Eq. (14) applies) and Aᵢ = ½∇²hᵢ", "Eq. (14)",
+                  "symbolic identity", PROOF, status(ok))
+
+
+__all__ = ["check_eq12", "check_eq8", "check_thm1_only_if", "check_thm1_charpoly",
+           "check_thm1_if", "check_counts", "check_same_feasible_set", "check_adjugate",
+           "check_matrices_derived", "C_SYMS", "correspondences", "rational_points"]
