@@ -199,3 +199,15 @@ def test_robust_cli(tmp_path):
     assert d["loss"] == "tukey" and d["success"] is True
     code, _, err = run("robust", str(f), "--loss", "l0")
     assert code == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_theory_cli(tmp_path):
+    out, md = tmp_path / "t.json", tmp_path / "t.md"
+    code, o, err = run("theory", "--quick", "--json", str(out), "--markdown", str(md))
+    assert code == 0, err
+    recs = json.loads(out.read_text())
+    statuses = {r["id"]: r["status"] for r in recs}
+    assert statuses["eq12"] == "verified" and "R1-ACQ" in statuses
+    assert "| `lemma4-RS` |" in md.read_text()
+    code, _, err = run("theory", "--only", "no-such-claim")
+    assert code == 2 and "no check with id" in err
