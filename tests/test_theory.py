@@ -43,6 +43,9 @@ def _off_manifold(x):
 
 
 BROKEN = {
+    "derived-zhao": lambda: fo.check_matrices_derived(
+        polys=[p + model.T_SYMS[0] for p in model.qcqp("zhao").polys]),
+    "thm2-only-if": lambda: sdr.check_thm2_only_if(A=_broken_zhao_A(sign_flip_index=0)),
     "eq8": lambda: fo.check_eq8(swap=True),
     "eq12": lambda: fo.check_eq12(h=[p + sp.Integer(int(i == 2)) * model.T_SYMS[0] ** 2
                                      for i, p in enumerate(model.h_zhao())]),
@@ -101,8 +104,12 @@ def test_refuting_checker_can_verify(cid):
 def test_every_check_has_a_failure_test():
     from theory.report import CHECKS
 
-    ids = {fn().id for fn, quick in CHECKS if quick}
-    covered = set(BROKEN) | set(CONTRAST) | {"derived-zhao", "thm2-only-if", "rank-grad-h",
+    ids = set()
+    for cid, fn, quick in CHECKS:
+        if quick:
+            assert fn().id == cid
+            ids.add(cid)
+    covered = set(BROKEN) | set(CONTRAST) | {"rank-grad-h",
                                              "R3-branch", "thm4", "R2-smooth"}
     assert ids <= covered, ids - covered
 
@@ -122,6 +129,7 @@ def test_thm2_only_if_and_rank_grad_detect_changes():
     A, b = model.derived_matrices(q.polys, q.variables)
     assert (A[0] + A[1] + A[2] + 2 * A[6]) == sp.diag(*([1] * 9 + [0] * 3))
     assert sb.check_rank_gradient(x=_off_manifold(_scene()[3])).evidence["rank"] == 7
+    assert sb.check_rank_gradient("adjugate").status == "verified"
 
 
 # ---------------------------------------------------------------- numeric == symbolic

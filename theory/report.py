@@ -10,63 +10,61 @@ from pathlib import Path
 from .claims import appendix, formulation, robust, sdr, stability, tightness
 from .record import Record
 
-# (function, part of --quick)
+# (id, function, part of --quick); the id is the one the function's Record carries
 CHECKS = [
-    (formulation.check_eq12, True),
-    (formulation.check_eq8, True),
-    (formulation.check_matrices_derived, True),
-    (formulation.check_thm1_charpoly, True),
-    (formulation.check_thm1_only_if, True),
-    (formulation.check_thm1_if, True),
-    (formulation.check_counts, True),
-    (formulation.check_same_feasible_set, True),
-    (formulation.check_adjugate, False),
-    (sdr.check_no_cross_term, True),
-    (sdr.check_thm2_if, True),
-    (sdr.check_thm2_only_if, True),
-    (sdr.check_sparsity, True),
-    (tightness.check_lemma1_generic, True),
-    (tightness.check_lemma1_degenerate, True),
-    (tightness.check_lemma2, True),
-    (tightness.check_lemma3, True),
-    (stability.check_eq23, True),
-    (stability.check_mu, True),
-    (stability.check_rank_gradient, True),
-    (stability.check_V, True),
-    (stability.check_A_mu, True),
-    (stability.check_restricted_slater, True),
-    (stability.check_branch_point, True),
-    (stability.check_R1, True),
-    (stability.check_R2, True),
-    (stability.check_R3, True),
-    (stability.check_thm4, True),
-    (appendix.check_lemma6, True),
-    (appendix.check_prop1, False),
-    (appendix.check_prop2, False),
-    (appendix.check_lemma7_primal_interior, True),
-    (appendix.check_slater_primal, True),
-    (appendix.check_lemma7_dual, True),
-    (robust.check_duality, True),
-    (robust.check_constant_one, True),
+    ("eq12", formulation.check_eq12, True),
+    ("eq8", formulation.check_eq8, True),
+    ("derived-zhao", formulation.check_matrices_derived, True),
+    ("thm1-charpoly", formulation.check_thm1_charpoly, True),
+    ("thm1-only-if", formulation.check_thm1_only_if, True),
+    ("thm1-if", formulation.check_thm1_if, True),
+    ("counts", formulation.check_counts, True),
+    ("same-feasible-set", formulation.check_same_feasible_set, True),
+    ("adjugate", formulation.check_adjugate, False),
+    ("no-cross-term", sdr.check_no_cross_term, True),
+    ("thm2-if", sdr.check_thm2_if, True),
+    ("thm2-only-if", sdr.check_thm2_only_if, True),
+    ("fig3-sparsity", sdr.check_sparsity, True),
+    ("lemma1-generic", tightness.check_lemma1_generic, True),
+    ("lemma1-degenerate", tightness.check_lemma1_degenerate, True),
+    ("lemma2", tightness.check_lemma2, True),
+    ("lemma3", tightness.check_lemma3, True),
+    ("eq23", stability.check_eq23, True),
+    ("lemma4-mu", stability.check_mu, True),
+    ("rank-grad-h", stability.check_rank_gradient, True),
+    ("lemma4-V", stability.check_V, True),
+    ("lemma4-A-mu", stability.check_A_mu, True),
+    ("lemma4-RS", stability.check_restricted_slater, True),
+    ("lemma5", stability.check_branch_point, True),
+    ("R1-ACQ", stability.check_R1, True),
+    ("R2-smooth", stability.check_R2, True),
+    ("R3-branch", stability.check_R3, True),
+    ("thm4", stability.check_thm4, True),
+    ("lemma6", appendix.check_lemma6, True),
+    ("prop1", appendix.check_prop1, False),
+    ("prop2", appendix.check_prop2, False),
+    ("lemma7-X0", appendix.check_lemma7_primal_interior, True),
+    ("slater-primal", appendix.check_slater_primal, True),
+    ("lemma7-dual", appendix.check_lemma7_dual, True),
+    ("br-welsch", robust.check_duality, True),
+    ("br-constant-one", robust.check_constant_one, True),
 ]
 
 
 def run(quick: bool = False, only: list[str] | None = None, progress=None) -> list[Record]:
     """Run the checks; a check that raises becomes a ``not checkable`` record with the error."""
     out = []
-    for fn, in_quick in CHECKS:
-        if quick and not in_quick:
+    for cid, fn, in_quick in CHECKS:
+        if (quick and not in_quick) or (only and cid not in only):
             continue
         t0 = time.perf_counter()
         try:
             rec = fn()
         except Exception as exc:  # a crashing check is reported, not hidden
-            rec = Record(fn.__name__, fn.__doc__.strip().splitlines()[0] if fn.__doc__ else "",
+            rec = Record(cid, fn.__doc__.strip().splitlines()[0] if fn.__doc__ else "",
                          "", "", "", "not checkable",
                          {"error": f"{type(exc).__name__}: {exc}",
                           "trace": traceback.format_exc(limit=2)})
-        if only and rec.id not in only:
-            continue
         rec.seconds = time.perf_counter() - t0
         out.append(rec)
         if progress:

@@ -186,12 +186,13 @@ def check_adjugate(R=None) -> Record:
                   status(ok))
 
 
-def check_matrices_derived(name: str = "zhao") -> Record:
+def check_matrices_derived(name: str = "zhao", polys=None) -> Record:
     """Aᵢ derived as ½∇²hᵢ reproduce hᵢ = xᵀAᵢx − bᵢ exactly (sanity of the derivation)."""
     q = qcqp(name)
-    A, b = derived_matrices(q.polys, q.variables)
+    polys = q.polys if polys is None else polys
+    A, b = derived_matrices(polys, q.variables)
     x = sp.Matrix(q.variables)
-    ok = all(sp.expand((x.T * Ai * x)[0] - bi - p) == 0 for Ai, bi, p in zip(A, b, q.polys,
+    ok = all(sp.expand((x.T * Ai * x)[0] - bi - p) == 0 for Ai, bi, p in zip(A, b, polys,
                                                                            strict=True))
     return Record(f"derived-{name}", f"the polynomials of {name} are homogeneous quadratics "
                   "plus constants (so Eq. (14) applies) and Aᵢ = ½∇²hᵢ", "Eq. (14)",

@@ -45,11 +45,12 @@ def check_thm2_if(A=None) -> Record:
                                "(docs/notes/sdp-accuracy.md)"})
 
 
-def check_thm2_only_if() -> Record:
+def check_thm2_only_if(A=None) -> Record:
     """Tight ⇒ rank(X*) = 1 ⇒ ranks of the blocks ≤ 1, and neither block is 0 since
     trace(X_t) = 1 and trace(X_e) = 2 are implied linearly by the constraints."""
     q = qcqp("zhao")
-    A, b = derived_matrices(q.polys, q.variables)
+    A0, b = derived_matrices(q.polys, q.variables)
+    A = A0 if A is None else A
     # trace(X_e) = Σ_{i≤3} tr(AᵢX) + 2·tr(A₇X)  (h₁+h₂+h₃ = ‖e‖² − 2‖t‖², h₇ = ‖t‖² − 1)
     S = A[0] + A[1] + A[2] + 2 * A[6]
     ok = S == sp.diag(*([1] * 9 + [0] * 3)) and (b[0] + b[1] + b[2] + 2 * b[6]) == 2

@@ -88,18 +88,24 @@ def check_mu(mu_fn=paper_mu) -> Record:
                   status(ok), {"μᵀ∇h": v if not ok else 0})
 
 
-def check_rank_gradient(x=None) -> Record:
-    """rank ∇h(x̄) at feasible points, and the dimension of its left kernel."""
-    q = qcqp("zhao")
-    x = _instance()[3] if x is None else x
+def check_rank_gradient(name: str = "zhao", x=None) -> Record:
+    """rank ∇h(x̄) equals the codimension n − 5 of the (5-dimensional) feasible set — the
+    regularity the proof of Theorem 4 needs (LICQ-type; without it R1 fails)."""
+    q = qcqp(name)
+    if x is None:
+        R, t = rational_pose()
+        x = lift_zhao(R, t)
+        if name != "zhao":
+            x = sp.Matrix(list(x) + list(R.T * t))
     G = gradient(q.polys, q.variables).subs(dict(zip(q.variables, x, strict=True)))
     r = G.rank()
-    left = G.T.nullspace()
-    return Record("rank-grad-h", "rank ∇h(x̄) (7 constraints, feasible set of dimension 5)",
-                  "proof of Theorem 4", "exact rank at a sample point; Lemma 4's μ is a nonzero "
-                  "left null vector at every feasible point (lemma4-mu), so rank ≤ 6 everywhere",
-                  PROOF + " (upper bound) + exact sample (equality)", "verified",
-                  {"rank": r, "left kernel dimension": len(left)})
+    codim = q.n - 5
+    return Record("rank-grad-h", "rank ∇h(x̄) = codimension of the feasible set (7 for (11))",
+                  "proof of Theorem 4", "exact rank; for (11), μ of Eq. (24) is a nonzero left null "
+                  "vector of ∇h at every feasible point (lemma4-mu), so rank ≤ 6 everywhere",
+                  PROOF + " (upper bound) + exact sample (equality)", status(r == codim),
+                  {"formulation": name, "rank": r, "codimension": codim,
+                   "left kernel dimension": len(G.T.nullspace())})
 
 
 def _V(C, x):
