@@ -101,8 +101,8 @@ def check_rank_gradient(name: str = "zhao", x=None) -> Record:
     r = G.rank()
     codim = q.n - 5
     return Record("rank-grad-h", "rank ∇h(x̄) = codimension of the feasible set (7 for (11))",
-                  "proof of Theorem 4", "exact rank; for (11), μ of Eq. (24) is a nonzero left null "
-                  "vector of ∇h at every feasible point (lemma4-mu), so rank ≤ 6 everywhere",
+                  "proof of Theorem 4", "exact rank; for (11), μ of Eq. (24) is a nonzero left "
+                  "null vector of ∇h at every feasible point (lemma4-mu), so rank ≤ 6 everywhere",
                   PROOF + " (upper bound) + exact sample (equality)", status(r == codim),
                   {"formulation": name, "rank": r, "codimension": codim,
                    "left kernel dimension": len(G.T.nullspace())})
