@@ -92,8 +92,10 @@ def markdown(records: list[Record]) -> str:
           "",
           "| id | where | claim | status | scope | method |",
           "|---|---|---|---|---|---|"]
+    cell = lambda text: str(text).replace("|", "\\|")  # noqa: E731
     for r in records:
-        md.append(f"| `{r.id}` | {r.where} | {r.claim} | **{r.status}** | {r.scope} | {r.method} |")
+        md.append(f"| `{r.id}` | {cell(r.where)} | {cell(r.claim)} | **{r.status}** | "
+                  f"{cell(r.scope)} | {cell(r.method)} |")
     md += ["", "## Evidence and corrections", ""]
     for r in records:
         if r.status == "verified" and not r.evidence:
