@@ -9,6 +9,14 @@ from pathlib import Path
 import numpy as np
 
 
+def write_json(d: dict, path: str | Path | None = None) -> str:
+    """``json.dumps`` of a result's ``to_dict()``, also written to ``path`` when given."""
+    s = json.dumps(d, indent=2)
+    if path is not None:
+        Path(path).write_text(s + "\n")
+    return s
+
+
 def _jsonable(v):
     if isinstance(v, np.ndarray):
         return v.tolist()
@@ -90,11 +98,8 @@ class Estimate:
         d["relative_gap"] = self.relative_gap
         return _jsonable(d)
 
-    def to_json(self, path: str | Path | None = None, **kw) -> str:
-        s = json.dumps(self.to_dict(), indent=2, **kw)
-        if path is not None:
-            Path(path).write_text(s + "\n")
-        return s
+    def to_json(self, path: str | Path | None = None) -> str:
+        return write_json(self.to_dict(), path)
 
     def summary(self) -> str:
         lines = [

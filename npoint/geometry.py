@@ -57,6 +57,16 @@ def _unit(v: np.ndarray, name: str) -> np.ndarray:
     return v / n
 
 
+def _rows(x: np.ndarray, width: int, name: str) -> np.ndarray:
+    """``x`` as an (N, width) array of finite rows, or a ``ValueError`` naming the first bad row."""
+    if x.ndim != 2 or x.shape[1] != width:
+        raise ValueError(f"{name} must have shape (N, {width}), got {x.shape}")
+    bad = ~np.all(np.isfinite(x), axis=1)
+    if bad.any():
+        raise ValueError(f"{name} row {int(np.flatnonzero(bad)[0])} contains NaN or inf")
+    return x
+
+
 def normalize_bearings(f: np.ndarray, name: str = "f") -> np.ndarray:
     """Validate an (N, 3) array and scale each row to unit norm.
 
@@ -65,12 +75,7 @@ def normalize_bearings(f: np.ndarray, name: str = "f") -> np.ndarray:
     f = np.asarray(f)
     if f.dtype == object or not np.issubdtype(f.dtype, np.number):
         raise TypeError(f"{name} must be a numeric array, got dtype {f.dtype}")
-    f = f.astype(float, copy=False)
-    if f.ndim != 2 or f.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (N, 3), got {f.shape}")
-    bad = ~np.all(np.isfinite(f), axis=1)
-    if bad.any():
-        raise ValueError(f"{name} row {int(np.flatnonzero(bad)[0])} contains NaN or inf")
+    f = _rows(f.astype(float, copy=False), 3, name)
     norms = np.linalg.norm(f, axis=1)
     zero = norms <= np.finfo(float).tiny
     if zero.any():
@@ -87,12 +92,7 @@ def bearings(pixels: np.ndarray, K: np.ndarray, name: str = "pixels") -> np.ndar
         raise ValueError("K contains NaN or inf")
     if abs(np.linalg.det(K)) < 1e-12 * max(1.0, np.abs(K).max()) ** 3:
         raise ValueError("K is singular")
-    x = np.asarray(pixels, dtype=float)
-    if x.ndim != 2 or x.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (N, 2), got {x.shape}")
-    bad = ~np.all(np.isfinite(x), axis=1)
-    if bad.any():
-        raise ValueError(f"{name} row {int(np.flatnonzero(bad)[0])} contains NaN or inf")
+    x = _rows(np.asarray(pixels, dtype=float), 2, name)
     h = np.column_stack([x, np.ones(len(x))])
     return normalize_bearings(np.linalg.solve(K, h.T).T, name)
 

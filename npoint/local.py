@@ -93,11 +93,13 @@ def refine(
     *,
     max_iter: int = 100,
     grad_tol: float = 1e-15,
+    max_retries: int = 40,
 ) -> LocalResult:
     """Damped Newton on SO(3) × S² from (R, t); never returns a higher cost.
 
     ``C`` should be scaled (e.g. unit trace, :attr:`Problem.C_scaled`) so that ``grad_tol``
     is meaningful; it is an absolute tolerance on the Riemannian gradient norm.
+    ``max_retries`` bounds the damping increases per iteration.
     """
     R = np.asarray(R, float)
     t = np.asarray(t, float) / np.linalg.norm(t)
@@ -126,7 +128,7 @@ def refine(
         lam_min = float(np.linalg.eigvalsh(H)[0])
         mu = max(mu, 1e-12 * scale - lam_min if lam_min < 1e-12 * scale else 0.0)
         improved = False
-        for _ in range(40):
+        for _ in range(max_retries):
             step = np.linalg.solve(H + mu * np.eye(5), -g)
             R_new = R @ so3_exp(step[:3])
             t_new = t + B @ step[3:]

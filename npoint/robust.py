@@ -10,7 +10,6 @@ the unweighted problem on them with the certified fast path (:func:`npoint.solve
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -18,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import losses
-from .estimate import Estimate, _jsonable
+from .estimate import Estimate, _jsonable, write_json
 from .geometry import decompose, skew
 from .local import eight_point, refine
 from .problem import MIN_POINTS, kron_rows
@@ -63,10 +62,7 @@ class RobustEstimate:
         return _jsonable(d)
 
     def to_json(self, path: str | Path | None = None) -> str:
-        s = json.dumps(self.to_dict(), indent=2)
-        if path is not None:
-            Path(path).write_text(s + "\n")
-        return s
+        return write_json(self.to_dict(), path)
 
 
 def solve_robust(
@@ -85,7 +81,7 @@ def solve_robust(
     formulation: str | None = None,
     backend: str = "clarabel",
     init=None,
-    inner_iter: int = 3,
+    inner_iter: int = 1,
     min_inliers: int = MIN_INLIERS,
     certify_every: int = 0,
 ) -> RobustEstimate:
@@ -126,9 +122,10 @@ def solve_robust(
     M = kron_rows(f1, f2)
     w = np.ones(n)
 
+    MM = (M[:, :, None] * M[:, None, :]).reshape(n, 81)  # rows m_i m_iᵀ: C(w) = wᵀ MM
+
     def weighted_C(w):
-        C = (M * w[:, None]).T @ M
-        return 0.5 * (C + C.T)
+        return (w @ MM).reshape(9, 9)
 
     C = weighted_C(w)
     Cs = C / np.trace(C)
@@ -164,7 +161,7 @@ def solve_robust(
             break
         certified_round = it == 1 or (certify_every > 0 and (it - 1) % certify_every == 0)
         if method == "fast" and not certified_round:
-            loc = refine(C / tr, R, t, max_iter=inner_iter)
+            loc = refine(C / tr, R, t, max_iter=inner_iter, max_retries=6)
             R, t = loc.R, loc.t
         elif method == "fast":  # a certified (globally optimal) weighted solve
             est = solve(f1, f2, w, init=(R, t))
@@ -181,8 +178,8 @@ def solve_robust(
         # Early stop: the weights no longer change *and* the inlier set is already the one
         # the final τ_min would select at this pose (3 rounds in a row). Unchanged weights
         # alone are not enough: at large τ every weight is 1 and stays 1.
-        final_set = L.weight(r, tau_min) > inlier_weight
-        same = np.array_equal(w_new > inlier_weight, final_set)
+        same = change < 1e-2 and np.array_equal(w_new > inlier_weight,
+                                                L.weight(r, tau_min) > inlier_weight)
         stable = stable + 1 if (change < weight_tol or same) and same else 0
         w = w_new
         history.append({"tau2": tau2, "cost": float(np.sum(w * r * r)),

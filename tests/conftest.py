@@ -24,3 +24,19 @@ def random_rotation(rng) -> np.ndarray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def multistart_min(f1, f2, seed: int, starts: int = 12) -> float:
+    """Lowest cost of Eq. (7) over Newton runs from random poses (independent of the SDP)."""
+    from npoint.geometry import so3_exp
+    from npoint.local import refine
+    from npoint.problem import Problem
+
+    p = Problem.from_bearings(f1, f2)
+    rng = np.random.default_rng(seed)
+    best = np.inf
+    for _ in range(starts):
+        loc = refine(p.C_scaled, so3_exp(rng.normal(size=3) * 2.0), rng.normal(size=3),
+                     max_iter=300)
+        best = min(best, loc.cost)
+    return best * p.scale

@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
-from conftest import random_rotation
+from conftest import multistart_min, random_rotation
 
 import npoint
 import verify
 from npoint.geometry import rotation_error_deg as rot_err
-from npoint.geometry import so3_exp
 from npoint.local import eight_point, refine
 from npoint.problem import Problem
 
@@ -23,16 +22,6 @@ def _resolution_deg(sc, est) -> float:
     f = e @ Ce
     lam = np.linalg.eigvalsh(H)[0]
     return float(np.degrees(2 * np.sqrt(2 * 64 * np.finfo(float).eps * f / lam)))
-
-
-def _multistart_min(p: Problem, seed: int, starts: int = 15) -> float:
-    rng = np.random.default_rng(seed)
-    best = np.inf
-    for _ in range(starts):
-        loc = refine(p.C_scaled, so3_exp(rng.normal(size=3) * 2.0), rng.normal(size=3),
-                     max_iter=300)
-        best = min(best, loc.cost)
-    return best * p.scale
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -95,7 +84,7 @@ def test_adversarial_starts_never_certify_a_non_global_minimum(case):
     _, sc, init = case
     est = npoint.solve(sc.f1, sc.f2, init=init)
     p = Problem.from_bearings(sc.f1, sc.f2)
-    best = min(_multistart_min(p, 7), npoint.solve(sc.f1, sc.f2, method="sdp",
+    best = min(multistart_min(sc.f1, sc.f2, 7), npoint.solve(sc.f1, sc.f2, method="sdp",
                                                     formulation="adjugate").cost)
     if est.certified:
         assert est.cost <= best * (1 + 1e-6) + 1e-12 * p.scale

@@ -80,7 +80,8 @@ def test_pure_rotation_statistic_separates_rotation_from_translation():
 def test_opencv_convention_worked_example():
     """OpenCV: X₂ = R_cv X₁ + t_cv and x2ᵀ E_cv x1 = 0; ours: X₁ = R X₂ + b t, f1ᵀ E f2 = 0."""
     cv2 = pytest.importorskip("cv2")
-    sc = make_scene(80, 0.0, seed=7, fov_deg=90.0)
+    # unit baseline: recoverPose drops points farther than 50 baselines (distanceThresh)
+    sc = make_scene(80, 0.0, seed=7, fov_deg=90.0, translation_length=1.0)
     x1 = sc.f1[:, :2] / sc.f1[:, 2:]  # pinhole pixels with K = I
     x2 = sc.f2[:, :2] / sc.f2[:, 2:]
     h1, h2 = np.c_[x1, np.ones(80)], np.c_[x2, np.ones(80)]

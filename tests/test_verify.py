@@ -2,6 +2,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import multistart_min
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -9,22 +10,10 @@ import npoint
 import verify
 from npoint import formulations as F
 from npoint.geometry import so3_exp
-from npoint.local import refine
 from npoint.problem import Problem
 from verify import exact as ex
 
 FORMS = ["zhao", "right", "both", "adjugate", "ert", "eg"]
-
-
-def _multistart_min(f1, f2, seed, starts=12):
-    p = Problem.from_bearings(f1, f2)
-    rng = np.random.default_rng(seed)
-    best = np.inf
-    for _ in range(starts):
-        loc = refine(p.C_scaled, so3_exp(rng.normal(size=3) * 2.0), rng.normal(size=3),
-                     max_iter=300)
-        best = min(best, loc.cost)
-    return best * p.scale
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -42,7 +31,7 @@ def test_no_false_certificate(tmp_path_factory, seed, noise, n, fov, motion):
     if cert.certified:
         path = cert.save(tmp_path_factory.mktemp("c") / "cert.json")
         assert verify.check(path)
-        best = _multistart_min(sc.f1, sc.f2, seed)
+        best = multistart_min(sc.f1, sc.f2, seed)
         trace = float(n)
         assert best >= cert.lower_bound - 1e-12 * trace
         assert cert.cost <= best * (1 + 1e-6) + 1e-12 * trace
