@@ -1,0 +1,18 @@
+"""`import npoint` stays light (DESIGN.md: no sympy, mpmath, cvxpy or matplotlib at import)."""
+
+import subprocess
+import sys
+
+
+def test_import_npoint_is_light():
+    code = ("import sys, npoint; heavy = [m for m in ('sympy', 'mpmath', 'cvxpy', 'matplotlib', "
+            "'clarabel', 'cv2', 'poselib', 'sdpap', 'theory', 'verify') if m in sys.modules]; "
+            "print(','.join(heavy))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+def test_layering_theory_does_not_import_npoint():
+    code = "import sys, theory.report; print('npoint' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
