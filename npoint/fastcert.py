@@ -66,8 +66,7 @@ def fast_certificate(
     lam = mult.lam
     Q = hessian(form, C0, lam)
     w = np.linalg.eigvalsh(Q)
-    normA = np.sqrt(np.einsum("kij,kij->k", form.A, form.A))
-    form_err = (form.m + 2) * EPS * (np.linalg.norm(C0) + np.abs(lam) @ normA)
+    form_err = (form.m + 2) * EPS * (np.linalg.norm(C0) + np.abs(lam) @ form.A_norms)
     eig_err = 4 * form.n * EPS * float(np.abs(w).max())
     err = form_err + eig_err
     delta = max(0.0, err - float(w[0]))

@@ -18,6 +18,7 @@ both the paper's counts and the homogenised SDP sizes.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -114,22 +115,43 @@ class Formulation:
         w, V = np.linalg.eigh(X[self.t_slice, self.t_slice])
         return V[:, -1]
 
-    def sign_orbit(self, x: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    @cached_property
+    def A_flat(self) -> np.ndarray:
+        """The Aᵢ as rows of an (m, n²) array: ``Σ λᵢAᵢ = (λ @ A_flat).reshape(n, n)``."""
+        return self.A.reshape(self.m, self.n * self.n)
+
+    @cached_property
+    def A_norms(self) -> np.ndarray:
+        """‖Aᵢ‖_F (for rounding-error bounds)."""
+        return np.linalg.norm(self.A_flat, axis=1)
+
+    @cached_property
+    def flip_signs(self) -> np.ndarray:
+        """Sign vectors (rows) of the block flips that keep a feasible point feasible.
+
+        Which flips preserve feasibility is a property of the constraints' parity in each
+        block, so it is found once at a generic feasible point."""
+        rng = np.random.default_rng(7)
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        x = self.lift(q * np.sign(np.linalg.det(q)), rng.normal(size=3))
+        signs = []
+        k = len(self.blocks)
+        for mask in range(2**k):
+            s = np.ones(self.n)
+            for b in range(k):
+                if mask >> b & 1:
+                    s[self.blocks[b]] = -1.0
+            if np.abs(self.constraint_values(s * x)).max() <= 1e-9:
+                signs.append(s)
+        return np.array(signs)
+
+    def sign_orbit(self, x: np.ndarray) -> np.ndarray:
         """All block-sign flips of ``x`` that stay feasible (rows), ``x`` first.
 
         They have the same cost as x, so at a certified optimum Q(λ) annihilates every one of
         them: their span is the *known* null space of Q.
         """
-        out = [x]
-        k = len(self.blocks)
-        for mask in range(1, 2**k):
-            y = x.copy()
-            for b in range(k):
-                if mask >> b & 1:
-                    y[self.blocks[b]] *= -1
-            if np.abs(self.constraint_values(y)).max() <= tol * max(1.0, np.abs(x).max() ** 2):
-                out.append(y)
-        return np.array(out)
+        return self.flip_signs * x
 
     def summary(self) -> dict:
         return {

@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from .formulations import Formulation
 
@@ -31,13 +30,20 @@ class Multipliers:
 
 def hessian(form: Formulation, C0: np.ndarray, lam: np.ndarray) -> np.ndarray:
     """``Q(λ) = C₀ − Σ λᵢ Aᵢ`` (Eq. (19))."""
-    return C0 - np.tensordot(lam, form.A, axes=1)
+    return C0 - (lam @ form.A_flat).reshape(form.n, form.n)
 
 
 def _known_null_basis(form: Formulation, x: np.ndarray) -> np.ndarray:
     orbit = form.sign_orbit(x)
     U, s, _ = np.linalg.svd(orbit.T, full_matrices=False)
     return U[:, s > 1e-9 * s[0]]
+
+
+def _complement(V: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns) of the orthogonal complement of the columns of V."""
+    n, k = V.shape
+    Q, _ = np.linalg.qr(np.column_stack([V, np.eye(n)]))
+    return Q[:, k:n]
 
 
 def _maximise_min_eig(form, C0, lam0, N, W) -> np.ndarray:
@@ -49,30 +55,35 @@ def _maximise_min_eig(form, C0, lam0, N, W) -> np.ndarray:
 
     d = W.shape[1]
     Q0 = W.T @ hessian(form, C0, lam0) @ W
-    Ms = [W.T @ np.tensordot(N[:, j], form.A, axes=1) @ W for j in range(N.shape[1])]
-    # cone slack: svec(Q0) − Σ sⱼ svec(Mⱼ) − τ svec(I) ∈ PSD
-    A = sp.csc_matrix(np.column_stack([svec(M) for M in Ms] + [svec(np.eye(d))]))
-    q = np.zeros(N.shape[1] + 1)
+    Ms = W.T @ (N.T @ form.A_flat).reshape(-1, form.n, form.n) @ W
+    # Directions of the family that act only on the known null space project to 0 here and
+    # would leave free variables out of the cone (clarabel: NumericalError): keep a basis of
+    # the projected directions, s = Z u.
+    S = np.column_stack([svec(M) for M in Ms])
+    _, sv, Vt = np.linalg.svd(S, full_matrices=False)
+    keep = sv > 1e-12 * max(sv[0], 1e-300)
+    Z = Vt[keep].T
+    # cone slack: svec(Q0) − Σ uⱼ svec(Mⱼ′) − τ svec(I) ∈ PSD
+    A = sp.csc_matrix(np.column_stack([S @ Z, svec(np.eye(d))]))
+    k = Z.shape[1] + 1
+    q = np.zeros(k)
     q[-1] = -1.0
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
-    k = N.shape[1] + 1
+    # the data are already O(1); clarabel's equilibration (with chordal decomposition on a
+    # dense cone) was seen to end in NumericalError on well-posed instances
+    settings.equilibrate_enable = False
+    settings.chordal_decomposition_enable = False
     sol = clarabel.DefaultSolver(sp.csc_matrix((k, k)), q, A, svec(Q0),
                                  [clarabel.PSDTriangleConeT(d)], settings).solve()
-    s = np.asarray(sol.x[:-1])
-    if not np.all(np.isfinite(s)):
+    u = np.asarray(sol.x[:-1])
+    if not np.all(np.isfinite(u)):
         return lam0
-    return lam0 + N @ s
+    return lam0 + N @ (Z @ u)
 
 
-def _orth_complement(v: np.ndarray) -> np.ndarray:
-    """Orthonormal basis of v⊥ (columns)."""
-    Q, _ = np.linalg.qr(np.column_stack([v, np.eye(len(v))]))
-    return Q[:, 1:len(v)]
-
-
-def _block_target(form, C0, x, lam0, N, fractions=(0.5, 0.25, 0.1)):
+def _block_target(form, C0, x, lam0, N, fractions=(0.9, 0.75, 0.5, 0.25, 0.1, 0.05)):
     """Closed-form guess for formulations whose Q is block diagonal (e | auxiliary).
 
     At the minimum-norm λ₀ the e-block is typically positive on e⊥ with a margin m while
@@ -83,19 +94,19 @@ def _block_target(form, C0, x, lam0, N, fractions=(0.5, 0.25, 0.1)):
     n = form.n
     if np.abs(form.A[:, :9, 9:]).max() > 0 or np.abs(C0[:9, 9:]).max() > 0:
         return None
-    We, Wa = _orth_complement(x[:9]), _orth_complement(x[9:])
+    We, Wa = _complement(x[:9, None]), _complement(x[9:, None])
     Q0 = hessian(form, C0, lam0)
     m0 = float(np.linalg.eigvalsh(We.T @ Q0[:9, :9] @ We)[0])
     if m0 <= 0:
         return None
-    MN = np.tensordot(N.T, form.A, axes=1)
-    Ma = np.einsum("ai,kij,jb->kab", Wa.T, MN[:, 9:, 9:], Wa)
+    MN = (N.T @ form.A_flat).reshape(-1, n, n)
+    Ma = Wa.T @ MN[:, 9:, 9:] @ Wa
     T0 = Wa.T @ Q0[9:, 9:] @ Wa
     d = n - 9 - 1
-    A = Ma.reshape(len(Ma), -1).T
+    Ap = np.linalg.pinv(Ma.reshape(len(Ma), -1).T)
     best = None
     for f in fractions:
-        s, *_ = np.linalg.lstsq(A, (T0 - f * m0 * np.eye(d)).ravel(), rcond=None)
+        s = Ap @ (T0 - f * m0 * np.eye(d)).ravel()
         lam = lam0 + N @ s
         Q = hessian(form, C0, lam)
         mn = min(np.linalg.eigvalsh(We.T @ Q[:9, :9] @ We)[0],
@@ -121,7 +132,7 @@ def stationary_multipliers(
     resid = float(np.linalg.norm(G @ lam0 - rhs))
     N = Vt[r:].T
     V = _known_null_basis(form, x)
-    W = sla.null_space(V.T)
+    W = _complement(V)
     lam = lam0
     guess = _block_target(form, C0, x, lam0, N) if optimise and N.shape[1] > 0 else None
     if guess is not None and guess[1] > 0:
