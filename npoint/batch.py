@@ -167,7 +167,7 @@ def certify_batch(C, scale, R, t, formulation: str = "adjugate",
     G = np.swapaxes((x @ form.A.reshape(m * n, n).T).reshape(B, m, n), 1, 2)
     rhs = np.einsum("bij,bj->bi", C0, x)
     U, S, Vt = np.linalg.svd(G, full_matrices=True)
-    r = 10 if form.name == "adjugate" else int(np.median((S > 1e-10 * S[:, :1]).sum(1)))
+    r = 10  # rank of ∇h at a feasible point of `adjugate` = codimension 15 − 5
     lam0 = np.einsum("bji,bj->bi", Vt[:, :r], np.einsum("bji,bj->bi", U[:, :, :r], rhs) / S[:, :r])
     resid = np.linalg.norm(np.einsum("bik,bk->bi", G, lam0) - rhs, axis=1)
     N = np.swapaxes(Vt[:, r:], 1, 2)
@@ -210,7 +210,7 @@ def certify_batch(C, scale, R, t, formulation: str = "adjugate",
     manifold = np.maximum(np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2)),
                           np.abs(np.linalg.norm(t, axis=1) - 1))
     upper = cost + 40 * EPS * np.abs(C).sum(axis=(1, 2)) * np.maximum(1, (e * e).sum(1)) \
-        + 4 * manifold
+        + 20 * manifold  # as in fastcert.fast_certificate
     gap = upper - lower
     rel = np.where(upper > 0, gap / np.where(upper > 0, upper, 1), np.inf)
     ok = ((gap <= 1e-12) | (rel <= 1e-6)) & (manifold < 1e-10) & (best_min > 0)

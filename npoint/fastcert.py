@@ -75,7 +75,9 @@ def fast_certificate(
     e = (skew(t / np.linalg.norm(t)) @ R).ravel()
     cost = float(e @ C_scaled @ e)
     manifold = max(np.abs(R.T @ R - np.eye(3)).max(), abs(np.linalg.norm(t) - 1.0))
-    cost_err = 40 * EPS * float(np.abs(C_scaled).sum()) * max(1.0, float(e @ e)) + 4 * manifold
+    # rounding of eᵀCe, plus the cost change to the nearest exactly feasible point: it is
+    # ≤ 6·manifold away in E (polar factor of R, normalised t), and ‖C_scaled‖₂ ≤ 1, ‖e‖ ≈ √2
+    cost_err = 40 * EPS * float(np.abs(C_scaled).sum()) * max(1.0, float(e @ e)) + 20 * manifold
     upper = cost + cost_err
     gap = upper - lower
     rel = gap / upper if upper > 0 else np.inf

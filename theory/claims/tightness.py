@@ -52,7 +52,7 @@ def _ruled_quadric_points(t: sp.Matrix, n: int) -> list[sp.Matrix]:
     for k in range(n):
         x_, y_ = sp.Rational(k - n // 2, 3), sp.Rational(2 * k % 7 - 3, 5)
         X = M.LUsolve(sp.Matrix([x_, y_ + beta, x_ * y_]))
-        pts.append(X + sp.Matrix([0, 0, 6]) * 0)
+        pts.append(X)
     return pts
 
 
