@@ -108,13 +108,6 @@ class Formulation:
         w, V = np.linalg.eigh(X[E_SLICE, E_SLICE])
         return V[:, -1] * np.sqrt(2.0)
 
-    def extract_t(self, X: np.ndarray) -> np.ndarray | None:
-        """Top eigenvector of X_t (unit norm), or None when the formulation has no t."""
-        if self.t_slice is None:
-            return None
-        w, V = np.linalg.eigh(X[self.t_slice, self.t_slice])
-        return V[:, -1]
-
     @cached_property
     def A_flat(self) -> np.ndarray:
         """The Aᵢ as rows of an (m, n²) array: ``Σ λᵢAᵢ = (λ @ A_flat).reshape(n, n)``."""

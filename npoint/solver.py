@@ -30,9 +30,9 @@ from .sdp import solve_sdp
 RANK_THRESHOLD = 1e-5
 """Default threshold on σ₂/σ₁ of X_e and X_t for the rank diagnostic of Theorem 2.
 
-The paper uses 1e-6 on σ₂ (with σ₁ ≈ 2) for SDPA; clarabel at the default tolerances of
-:mod:`npoint.sdp.clarabel_backend` returns σ₂/σ₁ ≲ 1e-7 on tight noise-free instances
-(measured in ``docs/notes/rank-threshold.md``)."""
+The paper uses 1e-6 on σ₂ (with σ₁ ≈ 2) for SDPA; with clarabel at the tolerances of
+:mod:`npoint.sdp.clarabel_backend` noise-free instances give σ₂/σ₁ up to ~5e-6. The test is
+a diagnostic only: it passes on scenes where (11) is not tight (docs/notes/sdp-accuracy.md)."""
 
 PURE_ROTATION_THRESHOLD = 5e-3
 """Default threshold on the pure-rotation statistic (mean sine of the parallax, §7.2.3).

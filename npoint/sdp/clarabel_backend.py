@@ -78,16 +78,17 @@ def solve(form: Formulation, C0: np.ndarray, *, verbose: bool = False, **options
     lam = np.asarray(sol.x, dtype=float)
     X = smat(np.asarray(sol.z, dtype=float), form.n)
     status = str(sol.status)
+    primal, dual = float(np.sum(C0 * X)), float(form.b @ lam)
     return SDPResult(
         X=X,
         lam=lam,
-        primal_objective=float(np.sum(C0 * X)),
-        dual_objective=float(form.b @ lam),
+        primal_objective=primal,
+        dual_objective=dual,
         status=status,
         optimal=status in ("Solved", "AlmostSolved"),
         iterations=int(sol.iterations),
         solve_time=float(sol.solve_time),
         backend="clarabel",
         solver="clarabel",
-        info={"wall_time": wall},
+        info={"wall_time": wall, "relative_gap": abs(primal - dual) / max(abs(primal), 1e-300)},
     )
