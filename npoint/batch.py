@@ -18,7 +18,7 @@ import numpy as np
 
 from . import formulations
 from .estimate import Estimate
-from .fastcert import EPS, FastCertificate
+from .fastcert import FastCertificate, error_bounded_verdict
 from .geometry import normalize_bearings
 from .local import _GENERATORS
 from .problem import check_weights, kron_rows
@@ -197,23 +197,14 @@ def certify_batch(C, scale, R, t, formulation: str = "adjugate",
         better = mn > best_min
         best_lam = np.where(better[:, None], lam, best_lam)
         best_min = np.where(better, mn, best_min)
-    Q = hess(best_lam)
-    w = np.linalg.eigvalsh(Q)
-    normA = np.sqrt(np.einsum("kij,kij->k", form.A, form.A))
-    err = (form.m + 2) * EPS * (np.linalg.norm(C0, axis=(1, 2)) + np.abs(best_lam) @ normA)
-    err += 4 * n * EPS * np.abs(w).max(axis=1)
-    delta = np.maximum(0.0, err - w[:, 0])
-    bt = best_lam @ form.b
-    lower = bt - np.abs(bt) * form.m * EPS - form.feasible_norm2 * delta
+    w = np.linalg.eigvalsh(hess(best_lam))
     e = (_skew(t) @ R).reshape(B, 9)
-    cost = np.einsum("bi,bij,bj->b", e, C, e)
     manifold = np.maximum(np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2)),
                           np.abs(np.linalg.norm(t, axis=1) - 1))
-    upper = cost + 40 * EPS * np.abs(C).sum(axis=(1, 2)) * np.maximum(1, (e * e).sum(1)) \
-        + 20 * manifold  # as in fastcert.fast_certificate
-    gap = upper - lower
-    rel = np.where(upper > 0, gap / np.where(upper > 0, upper, 1), np.inf)
-    ok = ((gap <= 1e-12) | (rel <= 1e-6)) & (manifold < 1e-10) & (best_min > 0)
+    lower, cost, gap, rel, err, ok = error_bounded_verdict(
+        form, w, best_lam, np.linalg.norm(C0, axis=(1, 2)), np.einsum("bi,bij,bj->b", e, C, e),
+        np.abs(C).sum(axis=(1, 2)), (e * e).sum(1), manifold)
+    ok &= best_min > 0
     certs = [FastCertificate(bool(ok[b]), lower[b] * scale[b], cost[b] * scale[b],
                              gap[b] * scale[b], float(rel[b]), w[b, 0] * scale[b],
                              err[b] * scale[b], float(resid[b]), form.name)

@@ -48,6 +48,25 @@ class FastCertificate:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
+def error_bounded_verdict(form, w, lam, C0_norm, cost, C_abs_sum, ee, manifold,
+                          tol_rel: float = TOL_REL, tol_abs: float = TOL_ABS):
+    """The bounds of the module docstring from the computed spectrum ``w`` of Q(λ) (scalars,
+    or arrays over a batch: ``w`` (…, n), ``lam`` (…, m)). Returns (lower, cost, gap, rel,
+    error bound, certified), all in the units of ``C_scaled``."""
+    err = (form.m + 2) * EPS * (C0_norm + np.abs(lam) @ form.A_norms)
+    err = err + 4 * form.n * EPS * np.abs(w).max(axis=-1)
+    delta = np.maximum(0.0, err - w[..., 0])
+    bt = lam @ form.b
+    lower = bt - np.abs(bt) * form.m * EPS - form.feasible_norm2 * delta
+    # rounding of eᵀCe, plus the cost change to the nearest exactly feasible point: it is
+    # ≤ 6·manifold away in E (polar factor of R, normalised t), and ‖C_scaled‖₂ ≤ 1, ‖e‖ ≈ √2
+    upper = cost + 40 * EPS * C_abs_sum * np.maximum(1.0, ee) + 20 * manifold
+    gap = upper - lower
+    rel = np.where(upper > 0, gap / np.where(upper > 0, upper, 1.0), np.inf)
+    ok = ((gap <= tol_abs) | (rel <= tol_rel)) & (manifold < 1e-10)
+    return lower, cost, gap, rel, err, ok
+
+
 def fast_certificate(
     C_scaled: np.ndarray,
     scale: float,
@@ -64,26 +83,14 @@ def fast_certificate(
     C0 = form.objective(C_scaled)
     mult = stationary_multipliers(form, C0, x)
     lam = mult.lam
-    Q = hessian(form, C0, lam)
-    w = np.linalg.eigvalsh(Q)
-    form_err = (form.m + 2) * EPS * (np.linalg.norm(C0) + np.abs(lam) @ form.A_norms)
-    eig_err = 4 * form.n * EPS * float(np.abs(w).max())
-    err = form_err + eig_err
-    delta = max(0.0, err - float(w[0]))
-    bt_lam = float(form.b @ lam)
-    lower = bt_lam - abs(bt_lam) * form.m * EPS - form.feasible_norm2 * delta
+    w = np.linalg.eigvalsh(hessian(form, C0, lam))
     e = (skew(t / np.linalg.norm(t)) @ R).ravel()
-    cost = float(e @ C_scaled @ e)
     manifold = max(np.abs(R.T @ R - np.eye(3)).max(), abs(np.linalg.norm(t) - 1.0))
-    # rounding of eᵀCe, plus the cost change to the nearest exactly feasible point: it is
-    # ≤ 6·manifold away in E (polar factor of R, normalised t), and ‖C_scaled‖₂ ≤ 1, ‖e‖ ≈ √2
-    cost_err = 40 * EPS * float(np.abs(C_scaled).sum()) * max(1.0, float(e @ e)) + 20 * manifold
-    upper = cost + cost_err
-    gap = upper - lower
-    rel = gap / upper if upper > 0 else np.inf
-    ok = bool(gap <= tol_abs or rel <= tol_rel) and manifold < 1e-10
+    lower, cost, gap, rel, err, ok = error_bounded_verdict(
+        form, w, lam, np.linalg.norm(C0), float(e @ C_scaled @ e), float(np.abs(C_scaled).sum()),
+        float(e @ e), manifold, tol_rel, tol_abs)
     return FastCertificate(
-        certified=ok,
+        certified=bool(ok),
         lower_bound=lower * scale,
         cost=cost * scale,
         gap_abs=gap * scale,

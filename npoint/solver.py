@@ -124,7 +124,7 @@ def _attach_certificate(est: Estimate, prob: Problem, formulation: str) -> None:
     est.timings["total"] = est.timings.get("total", 0.0) + est.timings["certify"]
 
 
-def _finish(prob, R, t, pure_rotation_threshold):
+def _finish(prob, R, t):
     """Cheirality-consistent (R, t) for E = [t]×R, and the per-pose diagnostics."""
     E = skew(t) @ R
     dec = decompose(E, prob.f1, prob.f2)
@@ -173,7 +173,7 @@ def _solve_fast(prob, form, backend, init, certify, rank_threshold, pure_rotatio
             cert = fast_certificate(C, prob.scale, R, t, formulation=form.name)
             path = "sdp-escalation" if cert.certified else "uncertified"
     t_cert = time.perf_counter()
-    E, R, t, n_front, stat = _finish(prob, R, t, pure_rotation_threshold)
+    E, R, t, n_front, stat = _finish(prob, R, t)
     t_end = time.perf_counter()
     timings = {"build": t_built - t_start, "local": t_local - t_built,
                "certify": t_cert - t_local, "total": t_end - t_start}
