@@ -49,11 +49,12 @@ class FastCertificate:
 
 
 def error_bounded_verdict(form, w, lam, C0_norm, cost, C_abs_sum, ee, manifold,
-                          tol_rel: float = TOL_REL, tol_abs: float = TOL_ABS):
+                          tol_rel: float = TOL_REL, tol_abs: float = TOL_ABS, extra_error=0.0):
     """The bounds of the module docstring from the computed spectrum ``w`` of Q(λ) (scalars,
-    or arrays over a batch: ``w`` (…, n), ``lam`` (…, m)). Returns (lower, cost, gap, rel,
+    or arrays over a batch: ``w`` (…, n), ``lam`` (…, m)). ``extra_error`` bounds any further
+    error in the entries of Q (e.g. a change of frame). Returns (lower, cost, gap, rel,
     error bound, certified), all in the units of ``C_scaled``."""
-    err = (form.m + 2) * EPS * (C0_norm + np.abs(lam) @ form.A_norms)
+    err = (form.m + 2) * EPS * (C0_norm + np.abs(lam) @ form.A_norms) + extra_error
     err = err + 4 * form.n * EPS * np.abs(w).max(axis=-1)
     delta = np.maximum(0.0, err - w[..., 0])
     bt = lam @ form.b

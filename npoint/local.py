@@ -123,10 +123,11 @@ def refine(
         if g_norm <= grad_tol:
             converged = True
             break
-        # Newton step, damped (Levenberg–Marquardt) until H + μI is positive definite and
-        # the step decreases the cost.
+        # Newton step, damped (Levenberg–Marquardt) until the step decreases the cost; an
+        # indefinite H is shifted to H + μI with λ_min = |λ_min(H)| + 1e-12·scale (not to the
+        # edge of singularity, where the step would be rounding noise).
         lam_min = float(np.linalg.eigvalsh(H)[0])
-        mu = max(mu, 1e-12 * scale - lam_min if lam_min < 1e-12 * scale else 0.0)
+        mu = max(mu, 1e-12 * scale - 2.0 * lam_min if lam_min < 1e-12 * scale else 0.0)
         improved = False
         for _ in range(max_retries):
             step = np.linalg.solve(H + mu * np.eye(5), -g)

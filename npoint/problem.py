@@ -46,6 +46,23 @@ def check_weights(weights, n: int) -> np.ndarray | None:
     return w
 
 
+def validated(f1, f2, weights=None, min_points: int = MIN_POINTS):
+    """Unit bearings ``(f1, f2)`` and weights (or None), or a ``ValueError``/``TypeError``
+    naming what is wrong: shapes, non-finite or zero rows, bad weights, fewer than
+    ``min_points`` correspondences with positive weight."""
+    f1 = normalize_bearings(f1, "f1")
+    f2 = normalize_bearings(f2, "f2")
+    if f1.shape != f2.shape:
+        raise ValueError(f"f1 and f2 must have the same shape, got {f1.shape} and {f2.shape}")
+    w = check_weights(weights, len(f1))
+    n_active = len(f1) if w is None else int(np.count_nonzero(w > 0))
+    if n_active < min_points:
+        raise ValueError(
+            f"need at least {min_points} correspondences with positive weight, got {n_active}"
+        )
+    return f1, f2, w
+
+
 @dataclass(frozen=True)
 class Problem:
     """Validated correspondences and the data matrix C.
@@ -65,16 +82,12 @@ class Problem:
     def from_bearings(
         cls, f1, f2, weights=None, *, min_points: int = MIN_POINTS
     ) -> Problem:
-        f1 = normalize_bearings(f1, "f1")
-        f2 = normalize_bearings(f2, "f2")
-        if f1.shape != f2.shape:
-            raise ValueError(f"f1 and f2 must have the same shape, got {f1.shape} and {f2.shape}")
-        w = check_weights(weights, len(f1))
-        n_active = len(f1) if w is None else int(np.count_nonzero(w > 0))
-        if n_active < min_points:
-            raise ValueError(
-                f"need at least {min_points} correspondences with positive weight, got {n_active}"
-            )
+        f1, f2, w = validated(f1, f2, weights, min_points)
+        return cls.from_validated(f1, f2, w)
+
+    @classmethod
+    def from_validated(cls, f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None) -> Problem:
+        """From the output of :func:`validated` (no checks repeated)."""
         C = data_matrix(f1, f2, w)
         scale = float(np.trace(C))
         if not scale > 0:

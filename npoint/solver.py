@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from . import formulations
+from . import fastpath, formulations
 from .estimate import Estimate, RankTest
 from .fastcert import fast_certificate
 from .geometry import (
@@ -24,7 +24,7 @@ from .geometry import (
     triangulate_depths,
 )
 from .local import eight_point, refine
-from .problem import Problem
+from .problem import Problem, validated
 from .sdp import solve_sdp
 
 RANK_THRESHOLD = 1e-5
@@ -103,8 +103,8 @@ def solve(
     """
     _check_options(polish, rank_threshold, pure_rotation_threshold, method)
     t_start = time.perf_counter()
-    prob = Problem.from_bearings(f1, f2, weights)
     if method == "sdp":
+        prob = Problem.from_bearings(f1, f2, weights)
         form = formulations.get(formulation or "zhao")
         est = _solve_sdp(prob, form, backend, polish, rank_threshold, pure_rotation_threshold,
                          solver_options or {}, t_start)
@@ -112,8 +112,67 @@ def solve(
             _attach_certificate(est, prob, "adjugate")
         return est
     form = formulations.get(formulation or "adjugate")
-    return _solve_fast(prob, form, backend, init, certify is not False, rank_threshold,
-                       pure_rotation_threshold, solver_options or {}, t_start)
+    f1, f2, w = validated(f1, f2, weights)
+    if init is not None:
+        init = _check_init(init)
+    if form.name == "adjugate":
+        est = _solve_compiled(f1, f2, w, init, certify is not False, pure_rotation_threshold,
+                              t_start)
+        if est.certified or certify is False:
+            return est
+        start = (est.R, est.t, est.local_iterations, est.cost_before_polish)
+    else:
+        start = None
+    return _solve_fast(Problem.from_validated(f1, f2, w), form, backend, init, start,
+                       certify is not False, rank_threshold, pure_rotation_threshold,
+                       solver_options or {}, t_start)
+
+
+def _check_init(init):
+    try:
+        R0, t0 = (np.asarray(v, dtype=float) for v in init)
+    except (TypeError, ValueError):
+        raise TypeError("init must be a pair (R, t) of numeric arrays") from None
+    if R0.shape != (3, 3) or t0.shape != (3,):
+        raise ValueError(f"init must be (R (3, 3), t (3,)), got shapes {R0.shape}, {t0.shape}")
+    if not (np.all(np.isfinite(R0)) and np.all(np.isfinite(t0)) and np.linalg.norm(t0) > 0):
+        raise ValueError("init must be finite with a non-zero t")
+    return R0, t0
+
+
+def _solve_compiled(f1, f2, w, init, certify, pure_rotation_threshold, t_start) -> Estimate:
+    """The common route: the compiled 8-point/Newton/certificate kernel (:mod:`fastpath`)."""
+    n = len(f1)
+    ww = np.ones(n) if w is None else w
+    if init is None:
+        out = fastpath.run(f1, f2, ww, np.array([0, n]))
+    else:
+        out = fastpath.run(f1, f2, ww, np.array([0, n]), init[0][None], init[1][None],
+                           np.array([True]))
+    if not out.col("SCALE")[0] > 0:
+        raise ValueError("all weights are zero")
+    cert = fastpath.certificate_dicts(out, fastpath.verdicts(out))[0] if certify else None
+    t_end = time.perf_counter()
+    return estimate_from_kernel(out, 0, cert, pure_rotation_threshold,
+                                {"total": t_end - t_start}, "fast")
+
+
+def estimate_from_kernel(out, b: int, cert: dict | None, pure_rotation_threshold: float,
+                         timings: dict, path: str) -> Estimate:
+    """The :class:`Estimate` of problem ``b`` of a :class:`fastpath.BatchOutput`."""
+    R, t, sc = out.R[b], out.t[b], out.s[b]
+    k, _ = fastpath._engine()
+    stat = float(sc[k.S_PUREROT])
+    return Estimate(
+        E=skew(t) @ R, R=R, t=t, cost=float(sc[k.S_COST] * sc[k.S_SCALE]),
+        cost_before_polish=float(sc[k.S_COST0]), sdp_value=None, dual_value=None,
+        singular_values_Xe=None, singular_values_Xt=None, rank_test=None,
+        pure_rotation=bool(stat < pure_rotation_threshold), pure_rotation_statistic=stat,
+        n_points=int(out.n_points[b]), n_in_front=int(sc[k.S_FRONT]), backend="none",
+        formulation="adjugate", polished=True, sdp_status="", sdp_iterations=0,
+        timings=timings, local_iterations=int(sc[k.S_ITER]), method="fast", path=path,
+        certificate=cert,
+    )
 
 
 def _attach_certificate(est: Estimate, prob: Problem, formulation: str) -> None:
@@ -142,18 +201,24 @@ def _second_start(C: np.ndarray, prob: Problem):
     return dec.R, dec.t
 
 
-def _solve_fast(prob, form, backend, init, certify, rank_threshold, pure_rotation_threshold,
-                solver_options, t_start) -> Estimate:
+def _solve_fast(prob, form, backend, init, start, certify, rank_threshold,
+                pure_rotation_threshold, solver_options, t_start) -> Estimate:
+    """The fast path in numpy (:mod:`local`, :mod:`fastcert`), and the escalation: a second
+    local start, then the SDP. ``start = (R, t, iterations, initial cost)`` continues from a
+    pose the compiled kernel could not certify."""
     C = prob.C_scaled
     t_built = time.perf_counter()
-    if init is not None:
-        R0, t0 = (np.asarray(v, dtype=float) for v in init)
-    else:  # any of the four factorisations: the cost depends on E only, and _finish
-        R0, t0 = pose_candidates(eight_point(C))[0]  # picks the cheirality at the end
-    cost0 = float(prob.cost(skew(t0 / np.linalg.norm(t0)) @ R0))
-    loc = refine(C, R0, t0)
-    R, t = loc.R, loc.t
-    iterations = loc.iterations
+    if start is not None:
+        R, t, iterations, cost0 = start
+    else:
+        if init is not None:
+            R0, t0 = init
+        else:  # any of the four factorisations: the cost depends on E only, and _finish
+            R0, t0 = pose_candidates(eight_point(C))[0]  # picks the cheirality at the end
+        cost0 = float(prob.cost(skew(t0 / np.linalg.norm(t0)) @ R0))
+        loc = refine(C, R0, t0)
+        R, t, iterations = loc.R, loc.t, loc.iterations
+    cost_local = prob.cost(skew(t) @ R)
     t_local = time.perf_counter()
     path, cert, sdp_est = "fast", None, None
     if certify:
@@ -161,7 +226,7 @@ def _solve_fast(prob, form, backend, init, certify, rank_threshold, pure_rotatio
         if not cert.certified:
             loc2 = refine(C, *_second_start(C, prob))
             iterations += loc2.iterations
-            if loc2.cost < loc.cost:
+            if loc2.cost * prob.scale < cost_local:
                 R, t = loc2.R, loc2.t
             cert2 = fast_certificate(C, prob.scale, R, t, formulation=form.name)
             path, cert = "fast-second-start", cert2

@@ -7,6 +7,7 @@ from conftest import multistart_min, random_rotation
 import npoint
 import verify
 from npoint.geometry import rotation_error_deg as rot_err
+from npoint import fastpath
 from npoint.local import eight_point, refine
 from npoint.problem import Problem
 
@@ -105,7 +106,7 @@ def test_escalation_from_a_local_minimum(seed):
     escalated = 0
     for _ in range(30):
         init = (random_rotation(rng), rng.normal(size=3))
-        local = refine(p.C_scaled, *init, max_iter=300).cost * p.scale
+        local = fastpath.refine(p.C_scaled, *init).cost * p.scale  # solve's local solve
         est = npoint.solve(sc.f1, sc.f2, init=init)
         if local > good.cost * 1.01:  # the local solve alone is stuck in a worse basin
             escalated += 1

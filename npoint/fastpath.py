@@ -1,0 +1,123 @@
+"""Python side of the compiled fast path: packing problems for :mod:`npoint.kernels`, the
+error-bounded verdicts of :mod:`npoint.fastcert`, and the per-problem results.
+
+:mod:`npoint.kernels` (numba) is imported on first use, so ``import npoint`` stays light; the
+first call in a fresh environment compiles the kernels (~30 s, then cached on disk next to
+the module; later processes load them in ~0.5 s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import skew as _skew
+
+
+_ENGINE: dict = {}
+
+
+def _engine():
+    if not _ENGINE:
+        from . import kernels
+
+        _ENGINE["k"] = kernels
+        _ENGINE["consts"] = kernels.constants()
+    return _ENGINE["k"], _ENGINE["consts"]
+
+
+def warm_up() -> None:
+    """Load (or compile) the kernels now rather than on the first solve."""
+    rng = np.random.default_rng(0)
+    f = rng.normal(size=(12, 3))
+    f /= np.linalg.norm(f, axis=1, keepdims=True)
+    run(f, f[::-1].copy(), np.ones(12), np.array([0, 12]))
+
+
+@dataclass
+class BatchOutput:
+    """Raw kernel output for B problems (see :func:`npoint.kernels.solve_batch`)."""
+
+    R: np.ndarray        # (B, 3, 3) cheirality-consistent rotations
+    t: np.ndarray        # (B, 3)
+    lam: np.ndarray      # (B, 23) multipliers of the adjugate relaxation (canonical frame)
+    spectrum: np.ndarray  # (B, 15) eigenvalues of Q(λ), ascending (units of C / scale)
+    s: np.ndarray        # (B, N_SCALARS) scalars, columns kernels.S_*
+    n_points: np.ndarray  # (B,)
+
+    def col(self, name: str) -> np.ndarray:
+        k, _ = _engine()
+        return self.s[:, getattr(k, "S_" + name)]
+
+
+def run(f1: np.ndarray, f2: np.ndarray, w: np.ndarray, offsets: np.ndarray,
+        R0: np.ndarray | None = None, t0: np.ndarray | None = None,
+        has_init: np.ndarray | None = None, threads: int = 1) -> BatchOutput:
+    """Run the compiled fast path on validated unit bearings (rows ``offsets[b]:offsets[b+1]``
+    of ``f1``, ``f2`` and weights ``w`` form problem b); ``threads > 1`` spreads the problems
+    over that many of numba's threads."""
+    k, consts = _engine()
+    B = len(offsets) - 1
+    if R0 is None:
+        R0, t0, has_init = np.zeros((B, 3, 3)), np.zeros((B, 3)), np.zeros(B, dtype=bool)
+    out = BatchOutput(np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((B, 23)),
+                      np.empty((B, 15)), np.empty((B, k.N_SCALARS)), np.diff(offsets))
+    args = (f1, f2, w, offsets.astype(np.int64), R0, t0, has_init, *consts, k.GUESS_FRACTIONS,
+            k.SEARCH_MAX_NEWTON, out.R, out.t, out.lam, out.spectrum, out.s)
+    if threads > 1 and B > 1:
+        import numba
+
+        old = numba.get_num_threads()
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        try:
+            k.solve_batch_parallel(*args)
+        finally:
+            numba.set_num_threads(old)
+    else:
+        k.solve_batch(*args)
+    return out
+
+
+def verdicts(out: BatchOutput):
+    """(lower, cost, gap, rel, error bound, certified) per problem, in the units of C / scale:
+    :func:`npoint.kernels.verdict`, the bounds of :func:`npoint.fastcert.error_bounded_verdict`
+    with the error of the change to the canonical frame added."""
+    return (out.col("LOWER"), out.col("COST"), out.col("GAP"), out.col("REL"), out.col("ERR"),
+            out.col("OK") > 0)
+
+
+SEARCH_NAMES = ("closed-form", "barrier", "not found")
+
+
+def certificate_dicts(out: BatchOutput, verdict) -> list[dict]:
+    """The ``Estimate.certificate`` dictionaries (scaled back to the units of Eq. (7))."""
+    lower, cost, gap, rel, err, ok = verdict
+    scale = out.col("SCALE")
+    status = out.col("STATUS").astype(int)
+    steps = out.col("STEPS").astype(int)
+    resid = out.col("RESID")
+    return [{
+        "certified": bool(ok[b]), "lower_bound": float(lower[b] * scale[b]),
+        "cost": float(cost[b] * scale[b]), "gap_abs": float(gap[b] * scale[b]),
+        "gap_rel": float(rel[b]), "min_eig": float(out.spectrum[b, 0] * scale[b]),
+        "error_bound": float(err[b] * scale[b]), "stationarity_residual": float(resid[b]),
+        "formulation": "adjugate",
+        "method": "float eigenvalues with backward-error bound",
+        "multiplier_search": SEARCH_NAMES[status[b]], "search_newton_steps": int(steps[b]),
+    } for b in range(len(scale))]
+
+
+def refine(C: np.ndarray, R: np.ndarray, t: np.ndarray, *, max_iter: int = 100,
+           grad_tol: float = 1e-15, max_retries: int = 40):
+    """Compiled :func:`npoint.local.refine` (same algorithm and arguments; C scaled)."""
+    from .local import LocalResult
+
+    k, _ = _engine()
+    t = np.asarray(t, dtype=float)
+    e = (_skew(t / np.linalg.norm(t)) @ R).ravel()
+    f0 = float(e @ C @ e)
+    R1, t1, f, it, gn, conv = k.refine_C(np.ascontiguousarray(C, dtype=float),
+                                         np.ascontiguousarray(R, dtype=float), t,
+                                         max_iter, grad_tol, max_retries)
+    return LocalResult(R1, t1, float(f), f0, int(it), float(gn), bool(conv))
