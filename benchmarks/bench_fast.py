@@ -84,20 +84,26 @@ def bench_routes(trials: int) -> list[dict]:
 
 
 def bench_batch(sizes) -> list[dict]:
+    """Problems per second of ``solve_many`` (N = 100, paper scene), 1 and 2 threads; the
+    median of 3 runs (1 run for B ≥ 10000). The clock includes validation, the kernel, the
+    verdicts and any escalation; per-problem ``Estimate`` objects are built on access."""
     out = []
     pool = [npoint.make_scene(100, 0.5, seed=s) for s in range(max(sizes))]
-    npoint.solve_many([pool[0].f1] * 4, [pool[0].f2] * 4)
+    for workers in (1, 2):  # load the serial and the threaded kernel
+        npoint.solve_many([pool[0].f1] * 4, [pool[0].f2] * 4, workers=workers)
     for B in sizes:
         f1s, f2s = [s.f1 for s in pool[:B]], [s.f2 for s in pool[:B]]
         for workers in (1, 2):
-            if workers == 2 and B < 1000:
-                continue
-            t0 = time.perf_counter()
-            res = npoint.solve_many(f1s, f2s, workers=workers, chunk=max(1, B // 2))
-            dt = time.perf_counter() - t0
+            dts = []
+            for _ in range(1 if B >= 10000 else 3):
+                t0 = time.perf_counter()
+                res = npoint.solve_many(f1s, f2s, workers=workers)
+                dts.append(time.perf_counter() - t0)
+            dt = float(np.median(dts))
             out.append({"B": B, "workers": workers, "seconds": dt, "problems_per_s": B / dt,
-                        "certified_fraction": float(np.mean([r.certified for r in res])),
-                        "batched_fraction": float(np.mean([r.path == "fast-batch" for r in res]))})
+                        "certified_fraction": float(np.mean(res.certified)),
+                        "batched_fraction": float(np.mean([p == "fast-batch"
+                                                           for p in res.path]))})
     return out
 
 
@@ -115,7 +121,7 @@ def main() -> None:
               f"{r['p90_ms']:>8.3f} {r['certified_fraction']:>9.0%} "
               f"{r['ratio_to_fastest_peer']:>6.2f}")
     batch = bench_batch(args.batch)
-    print(f"\n{'B':>6} {'workers':>7} {'problems/s':>11} {'certified':>9} {'batched':>8}")
+    print(f"\n{'B':>6} {'threads':>7} {'problems/s':>11} {'certified':>9} {'batched':>8}")
     for b in batch:
         print(f"{b['B']:>6} {b['workers']:>7} {b['problems_per_s']:>11.0f} "
               f"{b['certified_fraction']:>9.1%} {b['batched_fraction']:>8.1%}")

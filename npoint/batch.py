@@ -33,21 +33,21 @@ class BatchResult(Sequence):
     i (what ``npoint.solve`` returns for it); it is built on first access and cached.
     """
 
-    def __init__(self, out: fastpath.BatchOutput, certs: list[dict], escalated: dict,
+    def __init__(self, out: fastpath.BatchOutput, escalated: dict,
                  pure_rotation_threshold: float, seconds_per_problem: float):
-        self._out, self._certs, self._prt = out, certs, pure_rotation_threshold
+        self._out, self._prt = out, pure_rotation_threshold
         self._cache: dict[int, Estimate] = dict(escalated)
         self._dt = seconds_per_problem
         self.R, self.t = out.R.copy(), out.t.copy()
         self.cost = out.col("COST") * out.col("SCALE")
-        self.certified = np.array([c["certified"] for c in certs], dtype=bool)
-        self.path = ["fast-batch"] * len(certs)
+        self.certified = out.col("OK") > 0
+        self.path = ["fast-batch"] * len(self.cost)
         for i, est in escalated.items():
             self.R[i], self.t[i], self.cost[i] = est.R, est.t, est.cost
             self.certified[i], self.path[i] = est.certified, est.path
 
     def __len__(self) -> int:
-        return len(self._certs)
+        return len(self.cost)
 
     def __getitem__(self, i):
         if isinstance(i, slice):
@@ -55,7 +55,7 @@ class BatchResult(Sequence):
         i = range(len(self))[i]
         if i not in self._cache:
             self._cache[i] = estimate_from_kernel(
-                self._out, i, self._certs[i], self._prt,
+                self._out, i, fastpath.certificate_dict(self._out, i), self._prt,
                 {"total": self._dt, "batched": True}, "fast-batch")
         return self._cache[i]
 
@@ -76,14 +76,16 @@ def _concat(f1s, f2s, weights):
         if f1s.shape != f2s.shape:
             raise ValueError(f"f1s and f2s have different shapes {f1s.shape}, {f2s.shape}")
     else:
-        A1 = [np.asarray(a) for a in f1s]
-        B1 = [np.asarray(b) for b in f2s]
-        for i, (a, b) in enumerate(zip(A1, B1, strict=True)):
-            if a.ndim != 2 or a.shape[-1] != 3 or b.shape != a.shape:
+        A1 = [a if type(a) is np.ndarray else np.asarray(a) for a in f1s]
+        B1 = [b if type(b) is np.ndarray else np.asarray(b) for b in f2s]
+        shapes = [a.shape for a in A1]
+        if shapes != [b.shape for b in B1] or any(len(s) != 2 or s[1] != 3 for s in shapes):
+            for i, (a, b) in enumerate(zip(A1, B1, strict=True)):
                 normalize_bearings(a, f"f1s[{i}]")
                 normalize_bearings(b, f"f2s[{i}]")
-                raise ValueError(f"problem {i}: f1 and f2 have different shapes")
-        sizes = np.array([len(a) for a in A1])
+                if a.shape != b.shape:
+                    raise ValueError(f"problem {i}: f1 and f2 have different shapes")
+        sizes = np.fromiter((s[0] for s in shapes), dtype=np.int64, count=len(shapes))
         A, B = np.concatenate(A1), np.concatenate(B1)
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     try:
@@ -163,14 +165,13 @@ def _solve_range(A, B, W, offsets, lo, hi, workers, prt) -> BatchResult:
     r0, r1 = offsets[lo], offsets[hi]
     off = offsets[lo:hi + 1] - r0
     out = fastpath.run(A[r0:r1], B[r0:r1], W[r0:r1], off, threads=workers)
-    certs = fastpath.certificate_dicts(out, fastpath.verdicts(out))
     escalated = {}
     for i in np.flatnonzero(~(out.col("OK") > 0)):
         a, b = off[i], off[i + 1]
         w = W[r0 + a:r0 + b]
         escalated[int(i)] = solve(A[r0 + a:r0 + b], B[r0 + a:r0 + b],
                                   None if np.all(w == 1) else w, pure_rotation_threshold=prt)
-    return BatchResult(out, certs, escalated, prt, (time.perf_counter() - t0) / max(hi - lo, 1))
+    return BatchResult(out, escalated, prt, (time.perf_counter() - t0) / max(hi - lo, 1))
 
 
 def _merge(parts: list[BatchResult]) -> BatchResult:
@@ -178,10 +179,9 @@ def _merge(parts: list[BatchResult]) -> BatchResult:
         return parts[0]
     out = fastpath.BatchOutput(*(np.concatenate([getattr(p._out, f) for p in parts])
                                  for f in ("R", "t", "lam", "spectrum", "s", "n_points")))
-    certs, escalated, base = [], {}, 0
+    escalated, base = {}, 0
     for p in parts:
-        certs += p._certs
         escalated.update({base + i: e for i, e in p._cache.items()})
         base += len(p)
     dt = float(np.mean([p._dt for p in parts]))
-    return BatchResult(out, certs, escalated, parts[0]._prt, dt)
+    return BatchResult(out, escalated, parts[0]._prt, dt)

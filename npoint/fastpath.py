@@ -1,5 +1,6 @@
-"""Python side of the compiled fast path: packing problems for :mod:`npoint.kernels`, the
-error-bounded verdicts of :mod:`npoint.fastcert`, and the per-problem results.
+"""Python side of the compiled fast path: packing problems for :mod:`npoint.kernels` and
+reading back poses, spectra and the error-bounded verdicts (the bounds of
+:mod:`npoint.fastcert`, computed in the kernel) per problem.
 
 :mod:`npoint.kernels` (numba) is imported on first use, so ``import npoint`` stays light; the
 first call in a fresh environment compiles the kernels (~30 s, then cached on disk next to
@@ -11,9 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from .geometry import skew as _skew
-
 
 _ENGINE: dict = {}
 
@@ -79,33 +77,24 @@ def run(f1: np.ndarray, f2: np.ndarray, w: np.ndarray, offsets: np.ndarray,
     return out
 
 
-def verdicts(out: BatchOutput):
-    """(lower, cost, gap, rel, error bound, certified) per problem, in the units of C / scale:
-    :func:`npoint.kernels.verdict`, the bounds of :func:`npoint.fastcert.error_bounded_verdict`
-    with the error of the change to the canonical frame added."""
-    return (out.col("LOWER"), out.col("COST"), out.col("GAP"), out.col("REL"), out.col("ERR"),
-            out.col("OK") > 0)
-
-
 SEARCH_NAMES = ("closed-form", "barrier", "not found")
 
 
-def certificate_dicts(out: BatchOutput, verdict) -> list[dict]:
-    """The ``Estimate.certificate`` dictionaries (scaled back to the units of Eq. (7))."""
-    lower, cost, gap, rel, err, ok = verdict
-    scale = out.col("SCALE")
-    status = out.col("STATUS").astype(int)
-    steps = out.col("STEPS").astype(int)
-    resid = out.col("RESID")
-    return [{
-        "certified": bool(ok[b]), "lower_bound": float(lower[b] * scale[b]),
-        "cost": float(cost[b] * scale[b]), "gap_abs": float(gap[b] * scale[b]),
-        "gap_rel": float(rel[b]), "min_eig": float(out.spectrum[b, 0] * scale[b]),
-        "error_bound": float(err[b] * scale[b]), "stationarity_residual": float(resid[b]),
-        "formulation": "adjugate",
+def certificate_dict(out: BatchOutput, b: int) -> dict:
+    """The ``Estimate.certificate`` dictionary of problem b (units of Eq. (7))."""
+    k, _ = _engine()
+    sc = out.s[b]
+    scale = sc[k.S_SCALE]
+    return {
+        "certified": bool(sc[k.S_OK] > 0), "lower_bound": float(sc[k.S_LOWER] * scale),
+        "cost": float(sc[k.S_COST] * scale), "gap_abs": float(sc[k.S_GAP] * scale),
+        "gap_rel": float(sc[k.S_REL]), "min_eig": float(out.spectrum[b, 0] * scale),
+        "error_bound": float(sc[k.S_ERR] * scale),
+        "stationarity_residual": float(sc[k.S_RESID]), "formulation": "adjugate",
         "method": "float eigenvalues with backward-error bound",
-        "multiplier_search": SEARCH_NAMES[status[b]], "search_newton_steps": int(steps[b]),
-    } for b in range(len(scale))]
+        "multiplier_search": SEARCH_NAMES[int(sc[k.S_STATUS])],
+        "search_newton_steps": int(sc[k.S_STEPS]),
+    }
 
 
 def refine(C: np.ndarray, R: np.ndarray, t: np.ndarray, *, max_iter: int = 100,
@@ -114,10 +103,7 @@ def refine(C: np.ndarray, R: np.ndarray, t: np.ndarray, *, max_iter: int = 100,
     from .local import LocalResult
 
     k, _ = _engine()
-    t = np.asarray(t, dtype=float)
-    e = (_skew(t / np.linalg.norm(t)) @ R).ravel()
-    f0 = float(e @ C @ e)
-    R1, t1, f, it, gn, conv = k.refine_C(np.ascontiguousarray(C, dtype=float),
-                                         np.ascontiguousarray(R, dtype=float), t,
-                                         max_iter, grad_tol, max_retries)
-    return LocalResult(R1, t1, float(f), f0, int(it), float(gn), bool(conv))
+    R1, t1, f, it, gn, conv, f0 = k.refine_C(
+        np.ascontiguousarray(C, dtype=float), np.ascontiguousarray(R, dtype=float),
+        np.asarray(t, dtype=float), max_iter, grad_tol, max_retries)
+    return LocalResult(R1, t1, float(f), float(f0), int(it), float(gn), bool(conv))

@@ -75,7 +75,12 @@ def normalize_bearings(f: np.ndarray, name: str = "f") -> np.ndarray:
     f = np.asarray(f)
     if f.dtype == object or not np.issubdtype(f.dtype, np.number):
         raise TypeError(f"{name} must be a numeric array, got dtype {f.dtype}")
-    f = _rows(f.astype(float, copy=False), 3, name)
+    f = f.astype(float, copy=False)
+    if f.ndim == 2 and f.shape[1] == 3:  # common case: one pass, no overflow or underflow
+        sq = np.einsum("ij,ij->i", f, f)
+        if np.isfinite(sq).all() and sq.min(initial=1.0) > 1e-280:
+            return f / np.sqrt(sq)[:, None]
+    f = _rows(f, 3, name)
     norms = np.linalg.norm(f, axis=1)
     zero = norms <= np.finfo(float).tiny
     if zero.any():

@@ -63,7 +63,7 @@ def _skew(v):
 
 @njit(cache=True)
 def _so3_exp(w):
-    th = np.sqrt(w @ w)
+    th = np.sqrt(_dot(w, w))
     K = _skew(w)
     K2 = _mm(K, K)
     if th < 1e-8:
@@ -76,7 +76,7 @@ def _tangent_basis(t):
     """b₁, b₂ with [b₁, b₂, t] a right-handed orthonormal frame (as in :mod:`npoint.local`)."""
     a = np.array([1.0, 0.0, 0.0]) if abs(t[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     b1 = _cross(t, a)
-    b1 /= np.sqrt(b1 @ b1)
+    b1 /= np.sqrt(_dot(b1, b1))
     return b1, _cross(t, b1)
 
 
@@ -92,6 +92,14 @@ def _mm(A, B):
             for j in range(m):
                 out[i, j] += a * B[p, j]
     return out
+
+
+@njit(cache=True)
+def _dot(a, b):
+    s = 0.0
+    for i in range(len(a)):
+        s += a[i] * b[i]
+    return s
 
 
 @njit(cache=True)
@@ -220,18 +228,19 @@ _GEN[2, 1, 0], _GEN[2, 0, 1] = 1.0, -1.0
 @njit(cache=True)
 def _cost(L, R, t):
     r = _mv(L, _mm(_skew(t), R).ravel())
-    return r @ r
+    return _dot(r, r)
 
 
 @njit(cache=True)
 def refine(L, R, t, max_iter, grad_tol, max_retries):
     """Damped Newton on SO(3) × S² (the algorithm of :func:`npoint.local.refine`).
 
-    ``L`` is the factor with LᵀL = C. Returns (R, t, cost, iterations, ‖grad‖, converged).
+    ``L`` is the factor with LᵀL = C. Returns (R, t, cost, iterations, ‖grad‖, converged,
+    initial cost).
     """
-    t = t / np.sqrt(t @ t)
+    t = t / np.sqrt(_dot(t, t))
     C = _mm(L.T, L)
-    f = _cost(L, R, t)
+    f = f0 = _cost(L, R, t)
     scale = max(np.trace(C), 1e-300)
     mu = 0.0
     g_norm = np.inf
@@ -268,8 +277,8 @@ def refine(L, R, t, max_iter, grad_tol, max_retries):
         H = 2.0 * _mm(LJ.T, LJ)
         for a in range(5):
             for b in range(5):
-                H[a, b] += 2.0 * (T[a, b] @ Ce)
-        g_norm = np.sqrt(g @ g)
+                H[a, b] += 2.0 * _dot(T[a, b], Ce)
+        g_norm = np.sqrt(_dot(g, g))
         if g_norm <= grad_tol:
             converged = True
             break
@@ -290,9 +299,9 @@ def refine(L, R, t, max_iter, grad_tol, max_retries):
                 step = np.linalg.solve(Hm, -g)
             R_new = _mm(R, _so3_exp(step[:3].copy()))
             t_new = t + step[3] * b1 + step[4] * b2
-            t_new = t_new / np.sqrt(t_new @ t_new)
+            t_new = t_new / np.sqrt(_dot(t_new, t_new))
             f_new = _cost(L, R_new, t_new)
-            small = np.sqrt(step @ step) < 1e-6
+            small = np.sqrt(_dot(step, step)) < 1e-6
             noise_ok = mu == 0.0 and small and f_new <= f * (1.0 + 64.0 * _EPS)
             if f_new <= f or noise_ok:
                 improved = True
@@ -303,12 +312,12 @@ def refine(L, R, t, max_iter, grad_tol, max_retries):
             break
         R, t, f = R_new, t_new, f_new
         mu *= 0.1
-        if np.sqrt(step @ step) < 1e-13:
+        if np.sqrt(_dot(step, step)) < 1e-13:
             converged = True
             break
     U, _, Vt = np.linalg.svd(R)
     R = _mm(U, Vt)
-    return R, t, _cost(L, R, t), it, g_norm, converged
+    return R, t, _cost(L, R, t), it, g_norm, converged, f0
 
 
 @njit(cache=True)
@@ -362,7 +371,7 @@ def _complement(v: np.ndarray) -> np.ndarray:
 @njit(cache=True)
 def canonical_frame(C, R, t):
     """C̃ = (Uᵀ⊗Vᵀ) C (U⊗V) and the orthogonality defect of U ⊗ V (module docstring)."""
-    t = t / np.sqrt(t @ t)
+    t = t / np.sqrt(_dot(t, t))
     b1, b2 = _tangent_basis(t)
     U = np.empty((3, 3))
     U[:, 0], U[:, 1], U[:, 2] = b1, b2, t
@@ -405,11 +414,12 @@ def _reduced(Ae0, Aa0, Me, Ma, s):
 
 @njit(cache=True)
 def _barrier_search(Ae0, Aa0, Me, Ma, s0, max_newton):
-    """max τ over s s.t. Āe(s) ⪰ τI, Āa(s) ⪰ τI by a log-det barrier; stops once τ > 0.
+    """max τ over s s.t. Āe(s) ⪰ τI, Āa(s) ⪰ τI by a log-det barrier; stops as soon as
+    Ā(s) ≻ 0 (so the returned τ is only a lower bound, ≥ 0, of λ_min(Ā(s))).
 
     ``Ā(s) = Ā₀ − Σ sⱼ M̄ⱼ`` (reduced blocks). Minimises ``−τ/μ − log det(Āe − τI)
     − log det(Āa − τI)`` by Newton steps with a feasibility-keeping backtracking line search,
-    dividing μ by 6 when the Newton decrement is small. Returns (s, τ, Newton steps).
+    dividing μ by 10 when the Newton decrement is small. Returns (s, τ, Newton steps).
     """
     k = len(s0)
     ne, na = Ae0.shape[0], Aa0.shape[0]
@@ -425,13 +435,14 @@ def _barrier_search(Ae0, Aa0, Me, Ma, s0, max_newton):
     La = np.zeros((na, na))
     Ie, Ia = np.eye(ne), np.eye(na)
     z = np.empty(k + 1)
+    Ye = np.empty((k + 1, ne, ne))
+    Ya = np.empty((k + 1, na, na))
     for it in range(max_newton):
-        if tau > 0.0:
-            return s, tau, it
+        # τ lags λ_min(Ā(s)) on the central path: test Ā(s) ≻ 0 itself (two Cholesky)
+        if tau > 0.0 or (_cholesky(Se, Le) and _cholesky(Sa, La)):
+            return s, max(tau, 0.0), it
         _cholesky(Se - tau * Ie, Le)
         _cholesky(Sa - tau * Ia, La)
-        Ye = np.empty((k + 1, ne, ne))
-        Ya = np.empty((k + 1, na, na))
         for j in range(k):
             Ye[j] = _whiten(Le, Me[j])
             Ya[j] = _whiten(La, Ma[j])
@@ -446,7 +457,7 @@ def _barrier_search(Ae0, Aa0, Me, Ma, s0, max_newton):
                 H[j, i] = H[i, j]
         grad[k] -= 1.0 / mu
         dz = np.linalg.solve(H, -grad)
-        dec2 = -(grad @ dz)
+        dec2 = -_dot(grad, dz)
         # backtracking: stay strictly feasible and decrease the barrier objective
         f0 = -tau / mu - 2.0 * (np.log(np.diag(Le)).sum() + np.log(np.diag(La)).sum())
         alpha = 1.0
@@ -466,8 +477,8 @@ def _barrier_search(Ae0, Aa0, Me, Ma, s0, max_newton):
             s = z[:k].copy()
             tau = z[k]
             Se, Sa = Se1, Sa1
-        if not accepted or dec2 < 0.5:
-            mu /= 6.0
+        if not accepted or dec2 < 1.0:
+            mu /= 10.0
             if mu < 1e-18 * scale:
                 break
     return s, tau, max_newton
@@ -515,7 +526,7 @@ def multipliers(Ct, P9, NZ, Ae, Aa, We, Wa, Me, Ma, Ap, fractions, max_newton):
     r = np.zeros(15)
     r[:9] = Qe[:, 0] + Qe[:, 4]
     r[9:] = Qa[:, 2] + Qa[:, 5]
-    return lam, w, best, np.sqrt(r @ r), status, steps
+    return lam, w, best, np.sqrt(_dot(r, r)), status, steps
 
 
 # --------------------------------------------------------------------------- cheirality
@@ -587,10 +598,10 @@ def verdict(w, lam, A_norms, b, feasible_norm2, C0_norm, cost, C_abs_sum, ee, ma
     """:func:`npoint.fastcert.error_bounded_verdict` for one problem (the same bounds; a test
     checks that the two agree). Returns (lower, gap, rel, error bound, certified)."""
     m, n = len(lam), len(w)
-    err = (m + 2) * _EPS * (C0_norm + np.abs(lam) @ A_norms) + extra_error
+    err = (m + 2) * _EPS * (C0_norm + _dot(np.abs(lam), A_norms)) + extra_error
     err += 4 * n * _EPS * max(abs(w[0]), abs(w[-1]))
     delta = max(0.0, err - w[0])
-    bt = lam @ b
+    bt = _dot(lam, b)
     lower = bt - abs(bt) * m * _EPS - feasible_norm2 * delta
     upper = cost + 40 * _EPS * C_abs_sum * max(1.0, ee) + 20 * manifold
     gap = upper - lower
@@ -626,11 +637,11 @@ def solve_one(b, f1, f2, w, offsets, R0s, t0s, has_init, P9, NZ, Ae, Aa, We, Wa,
     wC, VC = np.linalg.eigh(Cs)
     L = np.sqrt(np.maximum(wC, 0.0)).reshape(9, 1) * VC.T
     if has_init[b]:
-        R0, t0 = R0s[b].copy(), t0s[b] / np.sqrt(t0s[b] @ t0s[b])
+        R0, t0 = R0s[b].copy(), t0s[b] / np.sqrt(_dot(t0s[b], t0s[b]))
     else:
         R0, t0 = eight_point_start(wC, VC)
     e0 = _mm(_skew(t0), R0).ravel()
-    R, t, _, it, gn, conv = refine(L, R0, t0, 100, 1e-15, 40)
+    R, t, _, it, gn, conv, _ = refine(L, R0, t0, 100, 1e-15, 40)
     Ct, frame = canonical_frame(Cs, R, t)
     lam, wq, mn, resid, status, steps = multipliers(Ct, P9, NZ, Ae, Aa, We, Wa, Me, Ma, Ap,
                                                     fractions, max_newton)
@@ -640,12 +651,12 @@ def solve_one(b, f1, f2, w, offsets, R0s, t0s, has_init, P9, NZ, Ae, Aa, We, Wa,
     Rf, tf, n_front = decompose(E, g1, g2)
     out_R[b], out_t[b], out_lam[b], out_w[b] = Rf, tf, lam, wq
     o = out_s[b]
-    o[S_SCALE], o[S_COST], o[S_COST0] = scale, e @ _mv(Cs, e), e0 @ _mv(C, e0)
+    o[S_SCALE], o[S_COST], o[S_COST0] = scale, _dot(e, _mv(Cs, e)), _dot(e0, _mv(C, e0))
     o[S_ITER], o[S_GRAD], o[S_CONV] = it, gn, conv
     o[S_MARGIN], o[S_RESID], o[S_STATUS], o[S_STEPS] = mn, resid, status, steps
     o[S_FRAME] = frame
-    o[S_MANIFOLD] = max(np.abs(dR).max(), abs(np.sqrt(t @ t) - 1.0))
-    o[S_CNORM], o[S_CABS], o[S_EE] = np.sqrt((Cs * Cs).sum()), np.abs(Cs).sum(), e @ e
+    o[S_MANIFOLD] = max(np.abs(dR).max(), abs(np.sqrt(_dot(t, t)) - 1.0))
+    o[S_CNORM], o[S_CABS], o[S_EE] = np.sqrt((Cs * Cs).sum()), np.abs(Cs).sum(), _dot(e, e)
     o[S_FRONT], o[S_PUREROT] = n_front, pure_rotation_statistic(g1, g2, Rf)
     lower, gap, rel, err, ok = verdict(
         wq, lam, A_norms, b_vec, 4.0, o[S_CNORM], o[S_COST], o[S_CABS], o[S_EE],

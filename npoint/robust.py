@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import losses
+from . import fastpath, losses
 from .estimate import Estimate, _jsonable, write_json
 from .geometry import decompose, skew
 from .local import eight_point, refine
@@ -122,10 +122,14 @@ def solve_robust(
     M = kron_rows(f1, f2)
     w = np.ones(n)
 
-    MM = (M[:, :, None] * M[:, None, :]).reshape(n, 81)  # rows m_i m_iᵀ: C(w) = wᵀ MM
+    iu = np.triu_indices(9)
+    MM = M[:, iu[0]] * M[:, iu[1]]  # upper triangles of m_i m_iᵀ: C(w) = Σ wᵢ m_i m_iᵀ
 
     def weighted_C(w):
-        return (w @ MM).reshape(9, 9)
+        C = np.empty((9, 9))
+        C[iu] = w @ MM
+        C.T[iu] = C[iu]
+        return C
 
     C = weighted_C(w)
     Cs = C / np.trace(C)
@@ -161,7 +165,7 @@ def solve_robust(
             break
         certified_round = it == 1 or (certify_every > 0 and (it - 1) % certify_every == 0)
         if method == "fast" and not certified_round:
-            loc = refine(C / tr, R, t, max_iter=inner_iter, max_retries=6)
+            loc = fastpath.refine(C / tr, R, t, max_iter=inner_iter, max_retries=6)
             R, t = loc.R, loc.t
         elif method == "fast":  # a certified (globally optimal) weighted solve
             est = solve(f1, f2, w, init=(R, t))
@@ -178,8 +182,8 @@ def solve_robust(
         # Early stop: the weights no longer change *and* the inlier set is already the one
         # the final τ_min would select at this pose (3 rounds in a row). Unchanged weights
         # alone are not enough: at large τ every weight is 1 and stays 1.
-        same = change < 1e-2 and np.array_equal(w_new > inlier_weight,
-                                                L.weight(r, tau_min) > inlier_weight)
+        same = bool(change < 1e-2) and np.array_equal(w_new > inlier_weight,
+                                                      L.weight(r, tau_min) > inlier_weight)
         stable = stable + 1 if (change < weight_tol or same) and same else 0
         w = w_new
         history.append({"tau2": tau2, "cost": float(np.sum(w * r * r)),

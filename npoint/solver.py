@@ -151,7 +151,7 @@ def _solve_compiled(f1, f2, w, init, certify, pure_rotation_threshold, t_start) 
                            np.array([True]))
     if not out.col("SCALE")[0] > 0:
         raise ValueError("all weights are zero")
-    cert = fastpath.certificate_dicts(out, fastpath.verdicts(out))[0] if certify else None
+    cert = fastpath.certificate_dict(out, 0) if certify else None
     t_end = time.perf_counter()
     return estimate_from_kernel(out, 0, cert, pure_rotation_threshold,
                                 {"total": t_end - t_start}, "fast")

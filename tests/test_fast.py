@@ -6,8 +6,8 @@ from conftest import multistart_min, random_rotation
 
 import npoint
 import verify
-from npoint.geometry import rotation_error_deg as rot_err
 from npoint import fastpath
+from npoint.geometry import rotation_error_deg as rot_err
 from npoint.local import eight_point, refine
 from npoint.problem import Problem
 
@@ -152,3 +152,34 @@ def test_solve_many_on_a_local_dask_cluster():
                                 executor=client.get_executor())
     for sc, r in zip(scs, res, strict=True):
         assert rot_err(npoint.solve(sc.f1, sc.f2).R, r.R) < 1e-7
+
+
+def test_batch_result_arrays_items_and_threads():
+    scs = [npoint.make_scene(60, 0.5, seed=s) for s in range(7)]
+    f1s = np.stack([s.f1 for s in scs])  # a (B, N, 3) array works as well as a list
+    f2s = np.stack([s.f2 for s in scs])
+    one = npoint.solve_many(f1s, f2s)
+    two = npoint.solve_many(list(f1s), list(f2s), workers=2, chunk=3)
+    assert len(one) == len(two) == 7 and "7 problems" in repr(one)
+    for i in range(7):
+        assert np.array_equal(one.R[i], one[i].R) and one.cost[i] == one[i].cost
+        assert one.certified[i] == one[i].certified and one.path[i] == one[i].path
+        assert rot_err(one[i].R, two[i].R) < 1e-12  # threads do not change the arithmetic
+        assert rot_err(one[i].R, scs[i].R) < 0.5
+    assert one[-1] is one[6] and [e.cost for e in one[2:4]] == [one[2].cost, one[3].cost]
+    with pytest.raises(IndexError):
+        one[7]
+
+
+def test_solve_many_names_the_bad_problem():
+    sc = npoint.make_scene(20, 0.5, seed=0)
+    bad = sc.f1.copy()
+    bad[4] = np.nan
+    with pytest.raises(ValueError, match=r"f1s\[2\] row 4 contains NaN"):
+        npoint.solve_many([sc.f1, sc.f1, bad], [sc.f2] * 3)
+    with pytest.raises(ValueError, match=r"weights must have shape \(20,\)"):
+        npoint.solve_many([sc.f1, sc.f1], [sc.f2, sc.f2], [np.ones(20), np.ones(19)])
+    with pytest.raises(ValueError, match="workers must be a positive integer"):
+        npoint.solve_many([sc.f1], [sc.f2], workers=0)
+    with pytest.raises(ValueError, match="no problems"):
+        npoint.solve_many([], [])

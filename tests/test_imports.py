@@ -1,4 +1,5 @@
-"""`import npoint` stays light (DESIGN.md: no sympy, mpmath, cvxpy or matplotlib at import)."""
+"""`import npoint` stays light (DESIGN.md: no sympy, mpmath, cvxpy or matplotlib at import;
+numba is loaded by the first solve)."""
 
 import subprocess
 import sys
@@ -6,8 +7,8 @@ import sys
 
 def test_import_npoint_is_light():
     code = ("import sys, npoint; heavy = [m for m in ('sympy', 'mpmath', 'cvxpy', 'matplotlib', "
-            "'clarabel', 'cv2', 'poselib', 'sdpap', 'theory', 'verify') if m in sys.modules]; "
-            "print(','.join(heavy))")
+            "'clarabel', 'cv2', 'poselib', 'sdpap', 'theory', 'verify', 'numba') "
+            "if m in sys.modules]; print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
 
