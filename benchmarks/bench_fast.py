@@ -85,7 +85,7 @@ def bench_routes(trials: int) -> list[dict]:
 
 def bench_batch(sizes) -> list[dict]:
     """Problems per second of ``solve_many`` (N = 100, paper scene), 1 and 2 threads; the
-    median of 3 runs (1 run for B ≥ 10000). The clock includes validation, the kernel, the
+    median of 5 runs (3 for B ≥ 10000). The clock includes validation, the kernel, the
     verdicts and any escalation; per-problem ``Estimate`` objects are built on access."""
     out = []
     pool = [npoint.make_scene(100, 0.5, seed=s) for s in range(max(sizes))]
@@ -95,7 +95,7 @@ def bench_batch(sizes) -> list[dict]:
         f1s, f2s = [s.f1 for s in pool[:B]], [s.f2 for s in pool[:B]]
         for workers in (1, 2):
             dts = []
-            for _ in range(1 if B >= 10000 else 3):
+            for _ in range(3 if B >= 10000 else 5):
                 t0 = time.perf_counter()
                 res = npoint.solve_many(f1s, f2s, workers=workers)
                 dts.append(time.perf_counter() - t0)

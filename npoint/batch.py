@@ -89,7 +89,8 @@ def _concat(f1s, f2s, weights):
         A, B = np.concatenate(A1), np.concatenate(B1)
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     try:
-        A, B = normalize_bearings(A, "f1s"), normalize_bearings(B, "f2s")
+        if A.dtype != np.float64 or B.dtype != np.float64:  # the kernel normalises floats
+            A, B = normalize_bearings(A, "f1s"), normalize_bearings(B, "f2s")
         W = np.ones(len(A)) if weights is None else np.concatenate(
             [np.asarray(w, dtype=float).reshape(-1) for w in weights])
         if len(W) != len(A) or not np.all(np.isfinite(W)) or np.any(W < 0):
@@ -165,11 +166,12 @@ def _solve_range(A, B, W, offsets, lo, hi, workers, prt) -> BatchResult:
     r0, r1 = offsets[lo], offsets[hi]
     off = offsets[lo:hi + 1] - r0
     out = fastpath.run(A[r0:r1], B[r0:r1], W[r0:r1], off, threads=workers)
+    fastpath.raise_for_bad_rows(out, ("f1s", "f2s"), first_problem=lo)
     escalated = {}
     for i in np.flatnonzero(~(out.col("OK") > 0)):
         a, b = off[i], off[i + 1]
         w = W[r0 + a:r0 + b]
-        escalated[int(i)] = solve(A[r0 + a:r0 + b], B[r0 + a:r0 + b],
+        escalated[int(i)] = solve(A[r0 + a:r0 + b], B[r0 + a:r0 + b],  # normalises
                                   None if np.all(w == 1) else w, pure_rotation_threshold=prt)
     return BatchResult(out, escalated, prt, (time.perf_counter() - t0) / max(hi - lo, 1))
 

@@ -1,4 +1,5 @@
-"""The ``npoint`` command: solve, synth, demo, certify, check, study.
+"""The ``npoint`` command: solve, solve-many, synth, demo, robust, certify, check, study,
+theory.
 
 Errors in the input end the command with one line on stderr and exit status 2.
 """
@@ -54,6 +55,48 @@ def cmd_solve(args) -> int:
     if args.json:
         est.to_json(args.json)
         print(f"wrote {args.json}")
+    return 0
+
+
+def cmd_solve_many(args) -> int:
+    import csv
+
+    from . import io
+    from .batch import solve_many
+    from .geometry import rotation_error_deg, translation_error_deg
+
+    K = io.parse_K(args.K) if args.K else None
+    data = [io.load(path, K=K) for path in args.inputs]
+    ws = None
+    if any(d.weights is not None for d in data):
+        ws = [np.ones(d.n) if d.weights is None else d.weights for d in data]
+    res = solve_many([d.f1 for d in data], [d.f2 for d in data], ws, workers=args.workers,
+                     chunk=args.chunk, progress=args.progress)
+    fields = ["input", "n", "certified", "path", "cost", "gap_rel", "rot_err_deg",
+              "tran_err_deg"] + [f"R{i}{j}" for i in range(3) for j in range(3)] + \
+             ["t0", "t1", "t2"]
+    rows = []
+    for d, est in zip(data, res, strict=True):
+        gt = d.R_gt is not None and d.t_gt is not None
+        rows.append({
+            "input": d.source, "n": d.n, "certified": est.certified, "path": est.path,
+            "cost": f"{est.cost:.9e}", "gap_rel": f"{est.certificate['gap_rel']:.3e}",
+            "rot_err_deg": f"{rotation_error_deg(d.R_gt, est.R):.6f}" if gt else "",
+            "tran_err_deg": f"{translation_error_deg(d.t_gt, est.t):.6f}" if gt else "",
+            **{f"R{i}{j}": repr(float(est.R[i, j])) for i in range(3) for j in range(3)},
+            **{f"t{i}": repr(float(est.t[i])) for i in range(3)}})
+    for r in rows:
+        err = (f"  ε_rot {r['rot_err_deg']}°  ε_tran {r['tran_err_deg']}°"
+               if r["rot_err_deg"] else "")
+        print(f"{r['input']}: N = {r['n']}, {'certified' if r['certified'] else 'NOT certified'}"
+              f" ({r['path']}), cost {r['cost']}{err}")
+    print(f"{int(res.certified.sum())}/{len(res)} certified")
+    if args.csv:
+        with open(args.csv, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=fields)
+            w.writeheader()
+            w.writerows(rows)
+        print(f"wrote {args.csv}")
     return 0
 
 
@@ -296,6 +339,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", metavar="OUT", help="write the full Estimate as JSON")
     _add_solver_args(s)
     s.set_defaults(func=cmd_solve)
+
+    m = sub.add_parser("solve-many", help="solve many problems (e.g. every image pair) at once "
+                       "with the compiled fast path")
+    m.add_argument("inputs", nargs="+", help="correspondence files (.npz, .json, .csv)")
+    m.add_argument("--K", help="intrinsics for pixel input: file with key K, or fx,fy,cx,cy")
+    m.add_argument("--workers", type=int, default=2, help="threads (default 2)")
+    m.add_argument("--chunk", type=int, default=5000, help="problems per kernel call "
+                   "(progress is reported per chunk; default 5000)")
+    m.add_argument("--progress", action="store_true", help="progress on stderr")
+    m.add_argument("--csv", metavar="OUT", help="write one row per input: certificate, "
+                   "pose (R row-major, t), errors vs ground truth when the file has it")
+    m.set_defaults(func=cmd_solve_many)
 
     y = sub.add_parser("synth", help="write a synthetic scene of §7.2.1 with ground truth")
     _add_scene_args(y)

@@ -107,3 +107,20 @@ def refine(C: np.ndarray, R: np.ndarray, t: np.ndarray, *, max_iter: int = 100,
         np.ascontiguousarray(C, dtype=float), np.ascontiguousarray(R, dtype=float),
         np.asarray(t, dtype=float), max_iter, grad_tol, max_retries)
     return LocalResult(R1, t1, float(f), float(f0), int(it), float(gn), bool(conv))
+
+
+def raise_for_bad_rows(out: BatchOutput, names: tuple[str, str] = ("f1", "f2"),
+                       first_problem: int | None = None) -> None:
+    """The ``ValueError`` of :func:`npoint.geometry.normalize_bearings` for the first problem
+    whose bearings have a non-finite or zero row (the kernel reports it, it does not solve it).
+    With ``first_problem`` the names get the problem's index, ``f1s[first_problem + b]``."""
+    bad = np.flatnonzero(out.col("BAD") >= 0)
+    if not len(bad):
+        return
+    b = int(bad[0])
+    row, kind = int(out.col("BAD")[b]), int(out.col("BADKIND")[b])
+    name = names[0] if kind <= 2 else names[1]
+    if first_problem is not None:
+        name = f"{name}[{first_problem + b}]"
+    what = "contains NaN or inf" if kind in (1, 3) else "is a zero vector"
+    raise ValueError(f"{name} row {row} {what}")

@@ -612,25 +612,55 @@ def verdict(w, lam, A_norms, b, feasible_norm2, C0_norm, cost, C_abs_sum, ee, ma
 
 # ------------------------------------------------------------------------------ pipeline
 
-N_SCALARS = 22
+NONFINITE, ZERO = 1, 2
+
+
+@njit(cache=True)
+def unit_rows(f):
+    """Rows of f scaled to unit norm (overflow- and underflow-safe), and (first bad row,
+    NONFINITE | ZERO) or (−1, 0) (:func:`npoint.geometry.normalize_bearings`)."""
+    n = f.shape[0]
+    out = np.empty((n, 3))
+    tiny = np.finfo(np.float64).tiny
+    for i in range(n):
+        a0, a1, a2 = abs(f[i, 0]), abs(f[i, 1]), abs(f[i, 2])
+        if not (a0 < np.inf and a1 < np.inf and a2 < np.inf):
+            return out, i, NONFINITE
+        m = max(a0, a1, a2)
+        nrm = m * np.sqrt((a0 / m) ** 2 + (a1 / m) ** 2 + (a2 / m) ** 2) if m > 0 else 0.0
+        if nrm <= tiny:
+            return out, i, ZERO
+        for c in range(3):
+            out[i, c] = f[i, c] / nrm
+    return out, -1, 0
+
+N_SCALARS = 24
 (S_SCALE, S_COST, S_COST0, S_ITER, S_GRAD, S_CONV, S_MARGIN, S_RESID, S_STATUS, S_STEPS,
  S_FRAME, S_MANIFOLD, S_CNORM, S_CABS, S_EE, S_FRONT, S_PUREROT, S_LOWER, S_GAP, S_REL,
- S_ERR, S_OK) = range(N_SCALARS)
+ S_ERR, S_OK, S_BAD, S_BADKIND) = range(N_SCALARS)
 
 
 @njit(cache=True)
 def solve_one(b, f1, f2, w, offsets, R0s, t0s, has_init, P9, NZ, Ae, Aa, We, Wa, Me, Ma, Ap,
               A_norms, b_vec, fractions, max_newton, out_R, out_t, out_lam, out_w, out_s):
-    """The fast path for problem b, rows ``offsets[b]:offsets[b+1]`` of f1, f2, w:
-    C (Eq. (9)), the 8-point start (or ``R0s[b], t0s[b]`` where ``has_init[b]``), damped
-    Newton, the canonical-frame multipliers and spectrum, the cheirality choice. Writes the
-    pose, λ, the spectrum and the scalars ``out_s[b, S_*]`` (costs of C/scale except S_COST0)
+    """The fast path for problem b, rows ``offsets[b]:offsets[b+1]`` of f1, f2, w: unit
+    rows (a non-finite or zero row sets ``S_BAD``/``S_BADKIND`` and stops), C (Eq. (9)), the
+    8-point start (or ``R0s[b], t0s[b]`` where ``has_init[b]``), damped Newton, the
+    canonical-frame multipliers and spectrum, the cheirality choice. Writes the pose, λ, the
+    spectrum and the scalars ``out_s[b, S_*]`` (costs of C/scale except S_COST0)
     with the verdict of :func:`verdict`, including the error of the change of frame:
     C̃ = K C Kᵀ with K = Uᵀ⊗Vᵀ orthogonal up to the measured defect d is within
     (6d + 200u)·‖C‖_F of an exactly orthogonal transform of C (the two 9×9 products and the
     polar factor of K)."""
     lo, hi = offsets[b], offsets[b + 1]
-    g1, g2 = f1[lo:hi], f2[lo:hi]
+    o = out_s[b]
+    g1, bad1, kind1 = unit_rows(f1[lo:hi])
+    g2, bad2, kind2 = unit_rows(f2[lo:hi])
+    o[S_BAD], o[S_BADKIND] = -1, 0
+    if bad1 >= 0 or bad2 >= 0:  # the caller raises the ValueError naming the row
+        o[S_OK] = 0
+        o[S_BAD], o[S_BADKIND] = (bad1, kind1) if bad1 >= 0 else (bad2, 2 + kind2)
+        return
     C = data_matrix(g1, g2, w[lo:hi])
     scale = np.trace(C)
     Cs = C / scale
@@ -650,7 +680,6 @@ def solve_one(b, f1, f2, w, offsets, R0s, t0s, has_init, P9, NZ, Ae, Aa, We, Wa,
     dR = _mm(R.T, R) - np.eye(3)
     Rf, tf, n_front = decompose(E, g1, g2)
     out_R[b], out_t[b], out_lam[b], out_w[b] = Rf, tf, lam, wq
-    o = out_s[b]
     o[S_SCALE], o[S_COST], o[S_COST0] = scale, _dot(e, _mv(Cs, e)), _dot(e0, _mv(C, e0))
     o[S_ITER], o[S_GRAD], o[S_CONV] = it, gn, conv
     o[S_MARGIN], o[S_RESID], o[S_STATUS], o[S_STEPS] = mn, resid, status, steps

@@ -5,6 +5,7 @@ import sys
 import numpy as np
 import pytest
 
+import npoint
 from npoint import io
 from npoint.cli import main
 from npoint.synthetic import make_scene
@@ -211,3 +212,26 @@ def test_theory_cli(tmp_path):
     assert "| `lemma4-RS` |" in md.read_text()
     code, _, err = run("theory", "--only", "no-such-claim")
     assert code == 2 and "no check with id" in err
+
+
+def test_solve_many_cli_csv_and_ground_truth(tmp_path):
+    import csv
+
+    files = []
+    for s in range(3):
+        f = tmp_path / f"pair{s}.npz"
+        assert main(["synth", "--n", "50", "--seed", str(s), "-o", str(f)]) == 0
+        files.append(str(f))
+    out = tmp_path / "poses.csv"
+    code, o, err = run("solve-many", *files, "--workers", "2", "--csv", str(out))
+    assert code == 0 and "3/3 certified" in o
+    rows = list(csv.DictReader(out.open()))
+    assert [r["input"] for r in rows] == files
+    for s, r in enumerate(rows):
+        sc = make_scene(50, 0.5, seed=s)
+        R = np.array([float(r[f"R{i}{j}"]) for i in range(3) for j in range(3)]).reshape(3, 3)
+        assert r["certified"] == "True" and float(r["rot_err_deg"]) < 0.5
+        assert npoint.rotation_error_deg(sc.R, R) == pytest.approx(float(r["rot_err_deg"]),
+                                                                   abs=1e-5)
+    code, o, err = run("solve-many", files[0], str(tmp_path / "missing.npz"))
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "missing.npz" in err

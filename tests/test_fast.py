@@ -183,3 +183,18 @@ def test_solve_many_names_the_bad_problem():
         npoint.solve_many([sc.f1], [sc.f2], workers=0)
     with pytest.raises(ValueError, match="no problems"):
         npoint.solve_many([], [])
+
+
+def test_solve_many_bad_rows_found_by_the_kernel():
+    """Float input is normalised in the kernel; its row checks name the problem and row."""
+    sc = npoint.make_scene(20, 0.5, seed=0)
+    zero, inf = sc.f2.copy(), sc.f1.copy()
+    zero[7] = 0.0
+    inf[0, 1] = np.inf
+    with pytest.raises(ValueError, match=r"f2s\[3\] row 7 is a zero vector"):
+        npoint.solve_many([sc.f1] * 4, [sc.f2] * 3 + [zero], chunk=2)
+    with pytest.raises(ValueError, match=r"f1s\[1\] row 0 contains NaN or inf"):
+        npoint.solve_many([sc.f1, inf], [sc.f2, sc.f2])
+    big = npoint.solve_many([sc.f1 * 1e200, sc.f1 * 1e-200], [sc.f2, sc.f2])
+    ref = npoint.solve(sc.f1, sc.f2)  # scaling rows changes nothing (overflow-safe norms)
+    assert rot_err(big[0].R, ref.R) < 1e-12 and rot_err(big[1].R, ref.R) < 1e-12
