@@ -52,7 +52,10 @@ class Estimate:
     ``method="sdp"`` (Algorithm 1) fills the SDP fields; the fast path (``method="fast"``)
     leaves ``sdp_value``, ``dual_value``, the singular values and ``rank_test`` as None unless
     it escalated to the SDP. ``certificate`` holds the fast certificate (:mod:`npoint.fastcert`)
-    when one was computed; ``path`` says which route produced the pose.
+    when one was computed; ``path`` says which route produced the pose: ``"fast"`` (compiled
+    kernel, :mod:`npoint.kernels`), ``"fast-batch"`` (the same, from ``solve_many``),
+    ``"fast-numpy-certificate"`` (kernel pose, certified by the numpy search with the tiny
+    SDP), ``"fast-second-start"``, ``"sdp-escalation"``, ``"uncertified"``, or ``"sdp"``.
     """
 
     E: np.ndarray

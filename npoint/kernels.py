@@ -21,7 +21,10 @@ therefore constants, computed once in :func:`constants`. Only C̃ changes per pr
 (auxiliary block → α·I by least squares over the family); if that leaves Q indefinite on the
 complement of the null vectors, a log-det barrier method maximises the smallest eigenvalue over
 the family (``max τ s.t. Q̄(s) ⪰ τI``, 14 variables, Newton steps on the central path) and stops
-as soon as τ > 0. This replaces the ~5 ms interior-point call (clarabel) of the numpy path.
+as soon as Q̄(s) ≻ 0. This replaces the ~5 ms interior-point call (clarabel) of the numpy path.
+The lower bound does not depend on the frame being exact: for any orthogonal U, V the
+e-projection of the feasible set is the normalised essential manifold, so the canonical QCQP
+has the same minimum; only the rounding of C̃ enters, and the verdict bounds it.
 
 numba caches compiled code per source file (``cache=True``) and re-compiles when this file
 changes; keeping every kernel in this one file means a cached caller never outlives an edited
@@ -39,7 +42,8 @@ _EPS = np.finfo(float).eps
 GUESS_FRACTIONS = np.array([0.5, 0.25, 0.75, 0.1, 0.9, 0.05])
 """Fractions f of the e-block margin tried as the target α = f·m of the closed-form guess."""
 SEARCH_MAX_NEWTON = 80
-"""Newton steps of the barrier search before it gives up (it needs ~10–30 when it succeeds)."""
+"""Newton steps of the barrier search before it gives up (~7 when it succeeds on the paper's
+scenes, docs/notes/speed.md)."""
 
 # status codes of the multiplier search (per problem)
 GUESS, SEARCH, NOT_FOUND = 0, 1, 2

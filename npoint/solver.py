@@ -17,6 +17,7 @@ from . import fastpath, formulations
 from .estimate import Estimate, RankTest
 from .fastcert import fast_certificate
 from .geometry import (
+    check_rotation,
     decompose,
     pose_candidates,
     pure_rotation_statistic,
@@ -137,7 +138,7 @@ def _check_init(init):
         raise ValueError(f"init must be (R (3, 3), t (3,)), got shapes {R0.shape}, {t0.shape}")
     if not (np.all(np.isfinite(R0)) and np.all(np.isfinite(t0)) and np.linalg.norm(t0) > 0):
         raise ValueError("init must be finite with a non-zero t")
-    return R0, t0
+    return check_rotation(R0), t0
 
 
 def _solve_compiled(f1, f2, w, init, certify, pure_rotation_threshold, t_start) -> Estimate:
@@ -220,7 +221,9 @@ def _solve_fast(prob, form, backend, init, start, certify, rank_threshold,
         R, t, iterations = loc.R, loc.t, loc.iterations
     cost_local = prob.cost(skew(t) @ R)
     t_local = time.perf_counter()
-    path, cert, sdp_est = "fast", None, None
+    # the numpy certificate (closed form, then clarabel's tiny SDP) on the kernel's pose
+    path = "fast" if start is None else "fast-numpy-certificate"
+    cert, sdp_est = None, None
     if certify:
         cert = fast_certificate(C, prob.scale, R, t, formulation=form.name)
         if not cert.certified:

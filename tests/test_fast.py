@@ -198,3 +198,13 @@ def test_solve_many_bad_rows_found_by_the_kernel():
     big = npoint.solve_many([sc.f1 * 1e200, sc.f1 * 1e-200], [sc.f2, sc.f2])
     ref = npoint.solve(sc.f1, sc.f2)  # scaling rows changes nothing (overflow-safe norms)
     assert rot_err(big[0].R, ref.R) < 1e-12 and rot_err(big[1].R, ref.R) < 1e-12
+
+
+def test_bad_init_is_a_clear_error():
+    sc = npoint.make_scene(30, 0.5, seed=0)
+    with pytest.raises(ValueError, match="not a rotation matrix"):
+        npoint.solve(sc.f1, sc.f2, init=(np.diag([1.0, 1.0, -1.0]), sc.t))
+    with pytest.raises(ValueError, match="init must be"):
+        npoint.solve(sc.f1, sc.f2, init=(np.eye(3), np.zeros(3)))
+    with pytest.raises(ValueError, match="shapes"):
+        npoint.solve(sc.f1, sc.f2, init=(np.eye(2), sc.t))
