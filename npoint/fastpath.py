@@ -124,3 +124,10 @@ def raise_for_bad_rows(out: BatchOutput, names: tuple[str, str] = ("f1", "f2"),
         name = f"{name}[{first_problem + b}]"
     what = "contains NaN or inf" if kind in (1, 3) else "is a zero vector"
     raise ValueError(f"{name} row {row} {what}")
+
+
+def gnc_step(MM: np.ndarray, M: np.ndarray, w: np.ndarray, R: np.ndarray, t: np.ndarray,
+             max_iter: int, max_retries: int = 6):
+    """Compiled inner round of :func:`npoint.robust.solve_robust` (:func:`kernels.gnc_step`)."""
+    k, _ = _engine()
+    return k.gnc_step(MM, M, w, R, t, max_iter, max_retries)

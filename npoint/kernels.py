@@ -337,6 +337,26 @@ def refine_C(C, R, t, max_iter, grad_tol, max_retries):
     return refine(factor(C), R, t, max_iter, grad_tol, max_retries)
 
 
+@njit(cache=True)
+def gnc_step(MM, M, w, R, t, max_iter, max_retries):
+    """One warm-started inner solve of Algorithm 2: C(w) = Σ wᵢ mᵢmᵢᵀ from the upper
+    triangles ``MM`` (N × 45) of the outer products of the rows of ``M`` (N × 9), damped
+    Newton on C(w)/trace from (R, t), and the residuals ``M e`` at the new pose. Returns
+    (R, t, residuals, ok); ok is False when every weight is zero."""
+    c = w @ MM
+    C = np.empty((9, 9))
+    k = 0
+    for p in range(9):
+        for q in range(p, 9):
+            C[p, q] = C[q, p] = c[k]
+            k += 1
+    tr = np.trace(C)
+    if not tr > 0.0:
+        return R, t, np.zeros(M.shape[0]), False
+    R1, t1, _, _, _, _, _ = refine(factor(C / tr), R, t, max_iter, 1e-15, max_retries)
+    return R1, t1, M @ _mm(_skew(t1), R1).ravel(), True
+
+
 # ------------------------------------------------------------------ certificate (adjugate)
 
 def constants() -> tuple:

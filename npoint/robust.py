@@ -159,24 +159,22 @@ def solve_robust(
     while it < max_iter:
         it += 1
         t0 = time.perf_counter()
-        C = weighted_C(w)
-        tr = np.trace(C)
-        if not tr > 0:
-            break
         certified_round = it == 1 or (certify_every > 0 and (it - 1) % certify_every == 0)
-        if method == "fast" and not certified_round:
-            loc = fastpath.refine(C / tr, R, t, max_iter=inner_iter, max_retries=6)
-            R, t = loc.R, loc.t
-        elif method == "fast":  # a certified (globally optimal) weighted solve
-            est = solve(f1, f2, w, init=(R, t))
-            R, t = est.R, est.t
-            certified_rounds += 1
+        if method == "fast" and not certified_round:  # compiled: C(w), Newton, residuals
+            R, t, r, ok = fastpath.gnc_step(MM, M, w, R, t, inner_iter)
+            if not ok:
+                break
         else:
-            est = solve(f1, f2, w, method="sdp", formulation=formulation or "zhao",
-                        backend=backend, polish=False)
+            if not np.trace(weighted_C(w)) > 0:
+                break
+            if method == "fast":  # a certified (globally optimal) weighted solve
+                est = solve(f1, f2, w, init=(R, t))
+                certified_rounds += 1
+            else:
+                est = solve(f1, f2, w, method="sdp", formulation=formulation or "zhao",
+                            backend=backend, polish=False)
             R, t = est.R, est.t
-        e = (skew(t) @ R).ravel()
-        r = M @ e
+            r = M @ (skew(t) @ R).ravel()
         w_new = L.weight(r, np.sqrt(tau2))
         change = float(np.abs(w_new - w).max())
         # Early stop: the weights no longer change *and* the inlier set is already the one
@@ -186,7 +184,7 @@ def solve_robust(
                                                       L.weight(r, tau_min) > inlier_weight)
         stable = stable + 1 if (change < weight_tol or same) and same else 0
         w = w_new
-        history.append({"tau2": tau2, "cost": float(np.sum(w * r * r)),
+        history.append({"tau2": tau2, "cost": float(w @ (r * r)),
                         "inliers": int(np.count_nonzero(w > inlier_weight)),
                         "weight_change": change, "time": time.perf_counter() - t0})
         if stable >= 3:

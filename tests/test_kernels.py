@@ -146,3 +146,22 @@ def test_cheirality_and_statistic_match_numpy(k):
     assert n == d.n_in_front and np.allclose(R, d.R, atol=1e-12) and np.allclose(t, d.t)
     assert k.pure_rotation_statistic(sc.f1, sc.f2, R) == pytest.approx(
         pure_rotation_statistic(sc.f1, sc.f2, R), rel=1e-12)
+
+
+def test_gnc_step_matches_numpy(k):
+    """One inner round of Algorithm 2: Newton on C(w)/trace from the pose, then residuals."""
+    from npoint.problem import kron_rows, residuals
+
+    sc = npoint.make_scene(80, 1.0, seed=9, outlier_fraction=0.2)
+    w = np.random.default_rng(2).uniform(0, 1, 80)
+    M = kron_rows(sc.f1, sc.f2)
+    iu = np.triu_indices(9)
+    MM = np.ascontiguousarray(M[:, iu[0]] * M[:, iu[1]])
+    R0, t0 = sc.R, sc.t + 0.01
+    R, t, r, ok = fastpath.gnc_step(MM, M, w, R0, t0, 3)
+    C = data_matrix(sc.f1, sc.f2, w)
+    ref = refine(C / np.trace(C), R0, t0, max_iter=3, max_retries=6)
+    assert ok and rot_err(ref.R, R) < 1e-9 and np.allclose(ref.t, t, atol=1e-11)
+    assert np.allclose(r, residuals(sc.f1, sc.f2, np.cross(np.eye(3), t) @ R), atol=1e-15)
+    _, _, _, ok = fastpath.gnc_step(MM, M, np.zeros(80), R0, t0, 3)
+    assert not ok
