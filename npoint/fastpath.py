@@ -3,8 +3,8 @@ reading back poses, spectra and the error-bounded verdicts (the bounds of
 :mod:`npoint.fastcert`, computed in the kernel) per problem.
 
 :mod:`npoint.kernels` (numba) is imported on first use, so ``import npoint`` stays light; the
-first call in a fresh environment compiles the kernels (~30 s, then cached on disk next to
-the module; later processes load them in ~0.5 s).
+first call in a fresh environment compiles the kernels (~30 s per entry point, then cached on
+disk next to the module; later processes load them in ~0.5 s).
 """
 
 from __future__ import annotations
@@ -52,9 +52,10 @@ class BatchOutput:
 def run(f1: np.ndarray, f2: np.ndarray, w: np.ndarray, offsets: np.ndarray,
         R0: np.ndarray | None = None, t0: np.ndarray | None = None,
         has_init: np.ndarray | None = None, threads: int = 1) -> BatchOutput:
-    """Run the compiled fast path on validated unit bearings (rows ``offsets[b]:offsets[b+1]``
-    of ``f1``, ``f2`` and weights ``w`` form problem b); ``threads > 1`` spreads the problems
-    over that many of numba's threads."""
+    """Run the compiled fast path on float64 bearings (rows ``offsets[b]:offsets[b+1]`` of
+    ``f1``, ``f2`` and weights ``w`` form problem b; the kernel scales rows to unit norm and
+    flags non-finite or zero rows, see :func:`raise_for_bad_rows`); ``threads > 1`` spreads
+    the problems over that many of numba's threads."""
     k, consts = _engine()
     B = len(offsets) - 1
     if R0 is None:
