@@ -9,11 +9,13 @@ disk next to the module; later processes load them in ~0.5 s).
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
 _ENGINE: dict = {}
+_PARALLEL = threading.Lock()
 
 
 def _engine():
@@ -67,12 +69,15 @@ def run(f1: np.ndarray, f2: np.ndarray, w: np.ndarray, offsets: np.ndarray,
     if threads > 1 and B > 1:
         import numba
 
-        old = numba.get_num_threads()
-        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-        try:
-            k.solve_batch_parallel(*args)
-        finally:
-            numba.set_num_threads(old)
+        # numba's fallback threading layer (workqueue) must not be entered from two Python
+        # threads at once; one batch at a time uses all the threads anyway
+        with _PARALLEL:
+            old = numba.get_num_threads()
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+            try:
+                k.solve_batch_parallel(*args)
+            finally:
+                numba.set_num_threads(old)
     else:
         k.solve_batch(*args)
     return out

@@ -208,3 +208,16 @@ def test_bad_init_is_a_clear_error():
         npoint.solve(sc.f1, sc.f2, init=(np.eye(3), np.zeros(3)))
     with pytest.raises(ValueError, match="shapes"):
         npoint.solve(sc.f1, sc.f2, init=(np.eye(2), sc.t))
+
+
+def test_solve_many_from_several_python_threads():
+    from concurrent.futures import ThreadPoolExecutor
+
+    scs = [npoint.make_scene(40, 0.5, seed=s) for s in range(6)]
+    ref = npoint.solve_many([s.f1 for s in scs], [s.f2 for s in scs])
+    with ThreadPoolExecutor(3) as ex:
+        outs = list(ex.map(lambda _: npoint.solve_many([s.f1 for s in scs],
+                                                       [s.f2 for s in scs], workers=2),
+                           range(3)))
+    for out in outs:
+        assert np.allclose(out.R, ref.R, atol=1e-12) and out.certified.all()
