@@ -71,10 +71,12 @@ def _concat(f1s, f2s, weights):
     if len(f1s) == 0:
         raise ValueError("no problems given")
     if isinstance(f1s, np.ndarray) and isinstance(f2s, np.ndarray) and f1s.ndim == 3:
-        A, B = f1s.reshape(-1, f1s.shape[-1]), f2s.reshape(-1, f2s.shape[-1])
-        sizes = np.full(len(f1s), f1s.shape[1])
         if f1s.shape != f2s.shape:
             raise ValueError(f"f1s and f2s have different shapes {f1s.shape}, {f2s.shape}")
+        if f1s.shape[-1] != 3:
+            raise ValueError(f"f1s must have shape (B, N, 3), got {f1s.shape}")
+        A, B = f1s.reshape(-1, 3), f2s.reshape(-1, 3)
+        sizes = np.full(len(f1s), f1s.shape[1])
     else:
         A1 = [a if type(a) is np.ndarray else np.asarray(a) for a in f1s]
         B1 = [b if type(b) is np.ndarray else np.asarray(b) for b in f2s]
@@ -102,8 +104,8 @@ def _concat(f1s, f2s, weights):
             if weights is not None:
                 check_weights(weights[i], int(sizes[i]))
         raise
-    active = np.add.reduceat((W > 0).astype(np.int64), offsets[:-1]) if len(W) else sizes
-    active = np.where(sizes > 0, active, 0)
+    positive = np.concatenate([[0], np.cumsum(W > 0)])
+    active = positive[offsets[1:]] - positive[offsets[:-1]]
     bad = np.flatnonzero(active < MIN_POINTS)
     if len(bad):
         i = int(bad[0])

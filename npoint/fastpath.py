@@ -62,6 +62,11 @@ def run(f1: np.ndarray, f2: np.ndarray, w: np.ndarray, offsets: np.ndarray,
     B = len(offsets) - 1
     if R0 is None:
         R0, t0, has_init = np.zeros((B, 3, 3)), np.zeros((B, 3)), np.zeros(B, dtype=bool)
+    # one memory layout for every call: the kernels are compiled (and cached) for C order
+    f1, f2, w, R0, t0 = (np.ascontiguousarray(a, dtype=float) for a in (f1, f2, w, R0, t0))
+    has_init = np.ascontiguousarray(has_init, dtype=bool)
+    if f1.ndim != 2 or f1.shape[1] != 3 or f2.shape != f1.shape or w.shape != (len(f1),):
+        raise ValueError("run: f1, f2 must be (N, 3) and w (N,)")
     out = BatchOutput(np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((B, 23)),
                       np.empty((B, 15)), np.empty((B, k.N_SCALARS)), np.diff(offsets))
     args = (f1, f2, w, offsets.astype(np.int64), R0, t0, has_init, *consts, k.GUESS_FRACTIONS,

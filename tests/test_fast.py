@@ -183,6 +183,14 @@ def test_solve_many_names_the_bad_problem():
         npoint.solve_many([sc.f1], [sc.f2], workers=0)
     with pytest.raises(ValueError, match="no problems"):
         npoint.solve_many([], [])
+    with pytest.raises(ValueError, match=r"shape \(B, N, 3\)"):
+        npoint.solve_many(np.zeros((2, 20, 4)), np.zeros((2, 20, 4)))
+    with pytest.raises(ValueError, match="problem 1: need at least 8 .* got 0"):
+        npoint.solve_many([sc.f1, np.zeros((0, 3))], [sc.f2, np.zeros((0, 3))])
+    w0 = np.ones(20)
+    w0[3:] = 0.0
+    with pytest.raises(ValueError, match="problem 0: need at least 8 .* got 3"):
+        npoint.solve_many([sc.f1, sc.f1], [sc.f2, sc.f2], [w0, np.ones(20)])
 
 
 def test_solve_many_bad_rows_found_by_the_kernel():
