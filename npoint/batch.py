@@ -22,7 +22,7 @@ from . import fastpath
 from .estimate import Estimate
 from .geometry import normalize_bearings
 from .problem import MIN_POINTS, check_weights
-from .solver import PURE_ROTATION_THRESHOLD, estimate_from_kernel, solve
+from .solver import PURE_ROTATION_THRESHOLD, _check_init, estimate_from_kernel, solve
 
 
 class BatchResult(Sequence):
@@ -124,11 +124,14 @@ def solve_many(
     executor=None,
     progress: bool = False,
     pure_rotation_threshold: float = PURE_ROTATION_THRESHOLD,
+    init=None,
 ) -> BatchResult:
     """Solve many independent problems; ``solve_many(...)[i]`` matches ``solve(f1s[i], f2s[i])``.
 
     ``f1s``, ``f2s``: sequences of (Nᵢ, 3) bearing arrays (sizes may differ) or (B, N, 3)
-    arrays; ``weights``: None or a sequence of (Nᵢ,) arrays. ``workers`` threads run the
+    arrays; ``weights``: None or a sequence of (Nᵢ,) arrays; ``init``: None or a sequence of
+    (R, t) or None per problem, the local solve's start (e.g. RANSAC poses to certify or
+    improve) instead of the 8-point solution. ``workers`` threads run the
     compiled kernel (default 1). The batch is processed in chunks of ``chunk`` problems
     (``progress`` reports after each); ``executor`` (anything with ``map``, e.g. a
     ``concurrent.futures`` executor or a Dask ``Client.get_executor()``) runs the chunks
@@ -142,15 +145,18 @@ def solve_many(
         if len(f1s) != len(f2s):
             raise ValueError(f"f1s has {len(f1s)} problems, f2s has {len(f2s)}")
         parts = [(f1s[i:i + chunk], f2s[i:i + chunk],
-                  None if weights is None else weights[i:i + chunk], pure_rotation_threshold)
+                  None if weights is None else weights[i:i + chunk], pure_rotation_threshold,
+                  None if init is None else init[i:i + chunk])
                  for i in range(0, len(f1s), chunk)]
         return _merge(list(executor.map(_solve_part, parts)))
     A, B, W, offsets = _concat(f1s, f2s, weights)
     n = len(offsets) - 1
+    starts = _starts(init, n)
     parts = []
     for lo in range(0, n, chunk):
         hi = min(lo + chunk, n)
-        parts.append(_solve_range(A, B, W, offsets, lo, hi, workers, pure_rotation_threshold))
+        parts.append(_solve_range(A, B, W, offsets, lo, hi, workers, pure_rotation_threshold,
+                                  starts))
         if progress:
             sys.stderr.write(f"\r  {hi}/{n} problems")
     if progress:
@@ -159,22 +165,44 @@ def solve_many(
 
 
 def _solve_part(args) -> BatchResult:
-    f1s, f2s, ws, prt = args
-    return solve_many(f1s, f2s, ws, pure_rotation_threshold=prt, chunk=len(f1s))
+    f1s, f2s, ws, prt, init = args
+    return solve_many(f1s, f2s, ws, pure_rotation_threshold=prt, chunk=len(f1s), init=init)
 
 
-def _solve_range(A, B, W, offsets, lo, hi, workers, prt) -> BatchResult:
+def _starts(init, n: int):
+    """(R0s, t0s, has_init, per-problem init) from ``init`` (None or n entries)."""
+    R0s, t0s, has = np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros(n, dtype=bool)
+    if init is None:
+        return R0s, t0s, has, [None] * n
+    if len(init) != n:
+        raise ValueError(f"init has {len(init)} entries for {n} problems")
+    checked = []
+    for i, pose in enumerate(init):
+        if pose is not None:
+            try:
+                pose = _check_init(pose)
+            except (TypeError, ValueError) as exc:
+                raise type(exc)(f"init[{i}]: {exc}") from None
+            R0s[i], t0s[i], has[i] = pose[0], pose[1], True
+        checked.append(pose)
+    return R0s, t0s, has, checked
+
+
+def _solve_range(A, B, W, offsets, lo, hi, workers, prt, starts) -> BatchResult:
     t0 = time.perf_counter()
     r0, r1 = offsets[lo], offsets[hi]
     off = offsets[lo:hi + 1] - r0
-    out = fastpath.run(A[r0:r1], B[r0:r1], W[r0:r1], off, threads=workers)
+    R0s, t0s, has, inits = starts
+    out = fastpath.run(A[r0:r1], B[r0:r1], W[r0:r1], off, R0s[lo:hi], t0s[lo:hi], has[lo:hi],
+                       threads=workers)
     fastpath.raise_for_bad_rows(out, ("f1s", "f2s"), first_problem=lo)
     escalated = {}
     for i in np.flatnonzero(~(out.col("OK") > 0)):
         a, b = off[i], off[i + 1]
         w = W[r0 + a:r0 + b]
         escalated[int(i)] = solve(A[r0 + a:r0 + b], B[r0 + a:r0 + b],  # normalises
-                                  None if np.all(w == 1) else w, pure_rotation_threshold=prt)
+                                  None if np.all(w == 1) else w, pure_rotation_threshold=prt,
+                                  init=inits[lo + i])
     return BatchResult(out, escalated, prt, (time.perf_counter() - t0) / max(hi - lo, 1))
 
 

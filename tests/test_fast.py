@@ -229,3 +229,19 @@ def test_solve_many_from_several_python_threads():
                            range(3)))
     for out in outs:
         assert np.allclose(out.R, ref.R, atol=1e-12) and out.certified.all()
+
+
+def test_solve_many_with_initial_poses_equals_solve():
+    """Per-problem starts (e.g. RANSAC poses); a bad start is an error naming the problem."""
+    rng = np.random.default_rng(11)
+    scs = [npoint.make_scene(40, 5.0, seed=s, fov_deg=60.0) for s in range(6)]
+    init = [(random_rotation(rng), rng.normal(size=3)) if s % 2 else None for s in range(6)]
+    res = npoint.solve_many([s.f1 for s in scs], [s.f2 for s in scs], init=init, chunk=4)
+    for sc, pose, r in zip(scs, init, res, strict=True):
+        e = npoint.solve(sc.f1, sc.f2, init=pose)
+        assert r.certified == e.certified and r.cost == pytest.approx(e.cost, rel=1e-9)
+        assert rot_err(e.R, r.R) < 1e-6
+    with pytest.raises(ValueError, match=r"init\[1\]: .*not a rotation"):
+        npoint.solve_many([scs[0].f1] * 2, [scs[0].f2] * 2, init=[None, (-np.eye(3), scs[0].t)])
+    with pytest.raises(ValueError, match="init has 1 entries for 2 problems"):
+        npoint.solve_many([scs[0].f1] * 2, [scs[0].f2] * 2, init=[None])
