@@ -6,6 +6,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# DESIGN.md: tests are deterministic — hypothesis draws the same examples on every run
+settings.register_profile("deterministic", derandomize=True)
+settings.load_profile("deterministic")
 
 STRECHA = Path(__file__).resolve().parents[2] / "shared" / "data" / "strecha"
 

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 from conftest import multistart_min, random_rotation
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import npoint
 import verify
@@ -165,3 +167,19 @@ def test_gnc_step_matches_numpy(k):
     assert np.allclose(r, residuals(sc.f1, sc.f2, np.cross(np.eye(3), t) @ R), atol=1e-15)
     _, _, _, ok = fastpath.gnc_step(MM, M, np.zeros(80), R0, t0, 3)
     assert not ok
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), noise=st.sampled_from([0.0, 0.5, 2.0, 10.0]),
+       n=st.sampled_from([10, 30, 100]), fov=st.sampled_from([360.0, 90.0, 45.0]),
+       motion=st.sampled_from(["random", "forward", "sideways"]))
+def test_kernel_certificate_is_never_false(seed, noise, n, fov, motion):
+    """Whatever the geometry: a kernel certificate's pose is the multi-start minimum, and its
+    lower bound is below it (independent of the SDP and of the certificate's arithmetic)."""
+    sc = npoint.make_scene(n, noise, seed=seed, fov_deg=fov, motion=motion)
+    est = npoint.solve(sc.f1, sc.f2)
+    best = min(multistart_min(sc.f1, sc.f2, seed), est.cost)
+    tol = 1e-12 * n  # absolute floor: the costs are sums of n terms ≤ 1 (noise-free: ~0)
+    assert est.certificate["lower_bound"] <= best * (1 + 1e-9) + tol
+    if est.certified:
+        assert est.cost <= best * (1 + 1e-6) + tol
