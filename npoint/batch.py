@@ -22,7 +22,7 @@ from . import fastpath
 from .estimate import Estimate
 from .geometry import normalize_bearings
 from .problem import MIN_POINTS, check_weights
-from .solver import PURE_ROTATION_THRESHOLD, _check_init, estimate_from_kernel, solve
+from .solver import PURE_ROTATION_THRESHOLD, check_init, estimate_from_kernel, solve
 
 
 class BatchResult(Sequence):
@@ -180,7 +180,7 @@ def _starts(init, n: int):
     for i, pose in enumerate(init):
         if pose is not None:
             try:
-                pose = _check_init(pose)
+                pose = check_init(pose)
             except (TypeError, ValueError) as exc:
                 raise type(exc)(f"init[{i}]: {exc}") from None
             R0s[i], t0s[i], has[i] = pose[0], pose[1], True

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .local import LocalResult
+
 _ENGINE: dict = {}
 _PARALLEL = threading.Lock()
 
@@ -111,8 +113,6 @@ def certificate_dict(out: BatchOutput, b: int) -> dict:
 def refine(C: np.ndarray, R: np.ndarray, t: np.ndarray, *, max_iter: int = 100,
            grad_tol: float = 1e-15, max_retries: int = 40):
     """Compiled :func:`npoint.local.refine` (same algorithm and arguments; C scaled)."""
-    from .local import LocalResult
-
     k, _ = _engine()
     R1, t1, f, it, gn, conv, f0 = k.refine_C(
         np.ascontiguousarray(C, dtype=float), np.ascontiguousarray(R, dtype=float),

@@ -216,8 +216,8 @@ def _first_candidate(E):
 
 
 @njit(cache=True)
-def eight_point_start(wC, VC):
-    """(R, t) of the smallest eigenvector of C (given its eigen-decomposition), Hartley."""
+def eight_point_start(VC):
+    """(R, t) of the smallest eigenvector of C (``VC``: its eigenvectors, ascending), Hartley."""
     return _first_candidate(np.ascontiguousarray(VC[:, 0]).reshape(3, 3))
 
 
@@ -693,7 +693,7 @@ def solve_one(b, f1, f2, w, offsets, R0s, t0s, has_init, P9, NZ, Ae, Aa, We, Wa,
     if has_init[b]:
         R0, t0 = R0s[b].copy(), t0s[b] / np.sqrt(_dot(t0s[b], t0s[b]))
     else:
-        R0, t0 = eight_point_start(wC, VC)
+        R0, t0 = eight_point_start(VC)
     e0 = _mm(_skew(t0), R0).ravel()
     R, t, _, it, gn, conv, _ = refine(L, R0, t0, 100, 1e-15, 40)
     Ct, frame = canonical_frame(Cs, R, t)

@@ -20,7 +20,7 @@ from . import fastpath, losses
 from .estimate import Estimate, _jsonable, write_json
 from .geometry import decompose, skew
 from .local import eight_point, refine
-from .problem import MIN_POINTS, kron_rows
+from .problem import MIN_POINTS, data_matrix, kron_rows
 from .solver import solve
 
 TAU2_START = 1e3
@@ -125,13 +125,7 @@ def solve_robust(
     iu = np.triu_indices(9)
     MM = M[:, iu[0]] * M[:, iu[1]]  # upper triangles of m_i m_iᵀ: C(w) = Σ wᵢ m_i m_iᵀ
 
-    def weighted_C(w):
-        C = np.empty((9, 9))
-        C[iu] = w @ MM
-        C.T[iu] = C[iu]
-        return C
-
-    C = weighted_C(w)
+    C = data_matrix(f1, f2)
     Cs = C / np.trace(C)
     if init is not None:
         R, t = (np.asarray(v, dtype=float) for v in init)
@@ -165,7 +159,7 @@ def solve_robust(
             if not ok:
                 break
         else:
-            if not np.trace(weighted_C(w)) > 0:
+            if not w.sum() > 0:  # trace C(w) = Σ wᵢ for unit bearings
                 break
             if method == "fast":  # a certified (globally optimal) weighted solve
                 est = solve(f1, f2, w, init=(R, t))

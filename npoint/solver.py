@@ -115,7 +115,7 @@ def solve(
     form = formulations.get(formulation or "adjugate")
     f1, f2, w = validated(f1, f2, weights)
     if init is not None:
-        init = _check_init(init)
+        init = check_init(init)
     if form.name == "adjugate":
         est = _solve_compiled(f1, f2, w, init, certify is not False, pure_rotation_threshold,
                               t_start)
@@ -129,7 +129,8 @@ def solve(
                        solver_options or {}, t_start)
 
 
-def _check_init(init):
+def check_init(init):
+    """``init=(R, t)`` as float arrays, R in SO(3) and t non-zero, or a clear error."""
     try:
         R0, t0 = (np.asarray(v, dtype=float) for v in init)
     except (TypeError, ValueError):

@@ -5,6 +5,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 STATUSES = ("verified", "refuted", "holds after correction", "not checkable")
+# the two kinds of `Record.method`: a symbolic proof, or exact checks at sample points
+PROOF = "proof (all points)"
+EVIDENCE = "evidence (exact sample points)"
 
 
 @dataclass

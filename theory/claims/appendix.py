@@ -18,10 +18,7 @@ from ..model import (
     rational_pose,
     skew,
 )
-from ..record import Record, status
-
-PROOF = "proof (all points)"
-EVIDENCE = "evidence (exact sample points)"
+from ..record import EVIDENCE, PROOF, Record, status
 
 
 def _E_symbolic(scale=1):

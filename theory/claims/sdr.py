@@ -5,9 +5,7 @@ from __future__ import annotations
 import sympy as sp
 
 from ..model import E_SYMS, T_SYMS, derived_matrices, qcqp
-from ..record import Record, status
-
-PROOF = "proof (all points)"
+from ..record import PROOF, Record, status
 
 
 def _zhao_A(A=None):

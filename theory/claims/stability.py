@@ -22,10 +22,7 @@ from ..model import (
     skew,
     stereographic,
 )
-from ..record import Record, status
-
-PROOF = "proof (all points)"
-EVIDENCE = "evidence (exact sample points)"
+from ..record import EVIDENCE, PROOF, Record, status
 
 
 def _instance(seed: int = 3, n: int = 12):

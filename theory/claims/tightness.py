@@ -16,9 +16,7 @@ from ..model import (
     rational_pose,
     skew,
 )
-from ..record import Record, status
-
-EVIDENCE = "evidence (exact sample points)"
+from ..record import EVIDENCE, Record, status
 
 
 def _scene(n, seed=0, R=None, t=None, points=None, baseline=2):
