@@ -66,10 +66,9 @@ class BatchResult(Sequence):
             return [self[j] for j in range(*i.indices(len(self)))]
         i = range(len(self))[i]
         if i not in self._cache:
-            row = self._out.row(i)
             self._cache[i] = estimate_from_core(
-                self._out, i, core.certificate_dict(self._out, i, row), self._prt,
-                {"total": self._dt, "batched": True}, Route.FAST_BATCH, row=row)
+                self._out, i, core.certificate_dict(self._out, i), self._prt,
+                {"total": self._dt, "batched": True}, Route.FAST_BATCH)
         return self._cache[i]
 
     def __repr__(self) -> str:

@@ -32,7 +32,9 @@ SCALARS: tuple[str, ...] = tuple(_core.SCALARS)
 """Names of the per-problem scalars the core returns (columns of ``BatchOutput.s``), in
 the core's order (``npoint._core.SCALARS``, src/npoint_core/pipeline.hpp).
 """
-_COL = {name: i for i, name in enumerate(SCALARS)}
+COL: dict[str, int] = {name: i for i, name in enumerate(SCALARS)}
+"""The column of each of :data:`SCALARS` (in ``BatchOutput.s`` and :func:`run_one`'s scalars)."""
+_COL = COL
 TOL_ABS_MAX_REL: float = float(_core.TOL_ABS_MAX_REL)
 """tol_abs (given or automatic) is at most TOL_ABS_MAX_REL·U, or U for an exact fit: a larger
 absolute tolerance would certify poses far from the optimum (docs/notes/rigour.md §5)."""
@@ -134,6 +136,8 @@ def check_tolerances(tol_rel, tol_abs) -> None:
     ValueError
         A value out of range.
     """
+    if type(tol_rel) is float and 0.0 <= tol_rel < 1.0 and tol_abs is None:
+        return
     if isinstance(tol_rel, bool) or not isinstance(tol_rel, (int, float, np.floating)):
         raise TypeError(f"tol_rel must be a number, got {type(tol_rel).__name__}")
     if not (np.isfinite(tol_rel) and 0 <= tol_rel < 1):
@@ -201,11 +205,12 @@ class CoreOptions:
             raise ValueError(f"grad_tol must be a finite number >= 0, got {self.grad_tol!r}")
 
     @functools.cached_property
-    def core_args(self) -> tuple:
-        """The settings as the core's ``solve`` takes them (converted once per options)."""
-        return (int(self.max_iter), float(self.grad_tol), int(self.max_retries),
-                [float(v) for v in self.guess_fractions], int(self.max_newton),
-                float(self.tol_rel), -1.0 if self.tol_abs is None else float(self.tol_abs))
+    def settings(self) -> _core.Settings:
+        """The settings as the core takes them (converted once per options, not per call)."""
+        return _core.make_settings(
+            int(self.max_iter), float(self.grad_tol), int(self.max_retries),
+            [float(v) for v in self.guess_fractions], int(self.max_newton),
+            float(self.tol_rel), -1.0 if self.tol_abs is None else float(self.tol_abs))
 
     def with_tolerances(self, tol_rel: float, tol_abs: float | None) -> CoreOptions:
         """These options with the certificate tolerances replaced (``self`` if unchanged).
@@ -389,9 +394,54 @@ def run(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, offsets: np.ndarra
     if init is not None:
         R0, t0, has = c(init[0], dtype=np.float64), c(init[1], dtype=np.float64), c(
             init[2], dtype=bool)
-    R, t, lam, s, E = engine().solve(f1, f2, w, offsets, R0, t0, has, *options.core_args,
+    R, t, lam, s, E = engine().solve(f1, f2, w, offsets, R0, t0, has, options.settings,
                                      bool(certify), STARTS[start], int(threads))
     return BatchOutput(R, t, lam, s, offsets[1:] - offsets[:-1], E)
+
+
+def _float64_rows(a: np.ndarray) -> np.ndarray:
+    if a.dtype is _F64 and a.flags.c_contiguous:
+        return a
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+_F64 = np.dtype(np.float64)
+
+
+def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, *,
+            init: tuple[np.ndarray, np.ndarray] | None = None, options: CoreOptions = DEFAULT,
+            certify: bool = True, start: str = "eight-point"
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, ...], tuple[float, ...]]:
+    """One problem through the core: the lean path of :func:`npoint.solve` (no batch arrays).
+
+    Parameters
+    ----------
+    f1, f2 : (N, 3) float arrays
+        Bearings (validated and normalised by the core).
+    w : (N,) float array or None
+        Weights.
+    init : (R0 (3, 3), t0 (3,)), optional
+        Start pose (then ``start`` is ignored).
+    options : CoreOptions
+        Settings.
+    certify : bool
+        Compute the certificate.
+    start : {"eight-point", "given", "second-eigenvector"}
+        The start without ``init``.
+
+    Returns
+    -------
+    (R, t, E, lam, s)
+        The cheirality-consistent pose, ``E = [t]× R``, the multipliers in the units of Eq. (7)
+        (original frame) and the scalars :data:`SCALARS` (a tuple indexed like a row of
+        ``BatchOutput.s``; ``s[0]`` is the input-error code, :func:`raise_for_error`).
+    """
+    R0 = t0 = None
+    if init is not None:
+        R0, t0 = _float64_rows(init[0]), _float64_rows(init[1])
+    return engine().solve1(_float64_rows(f1), _float64_rows(f2),
+                           None if w is None else _float64_rows(w), R0, t0, options.settings,
+                           certify, STARTS[start])
 
 
 _INPUT_ERRORS = {
@@ -466,6 +516,24 @@ def raise_for_input_errors(out: BatchOutput, names: tuple[str, str, str] = ("f1"
                                      None if first_problem is None else first_problem + b))
 
 
+def raise_for_error(s: tuple[float, ...]) -> None:
+    """The ``ValueError`` for a problem whose input the core flagged (scalars of
+    :func:`run_one`), if any.
+
+    Parameters
+    ----------
+    s : tuple of float
+        The problem's scalars.
+
+    Raises
+    ------
+    ValueError
+        Naming the array, the row and what is wrong.
+    """
+    if s[_ERROR]:
+        raise ValueError(input_error(int(s[_ERROR]), int(s[_COL["error_row"]])))
+
+
 def scale(out: BatchOutput, b: int) -> float:
     """2^scale_exp of problem b: the core works with C / 2^⌊log₂ tr C⌋ (an exact scaling).
 
@@ -483,11 +551,8 @@ def scale(out: BatchOutput, b: int) -> float:
     return float(np.ldexp(1.0, int(out.get(b, "scale_exp"))))
 
 
-def certificate_dict(out: BatchOutput, b: int, row: dict[str, float] | None = None) -> dict:
-    """The ``Estimate.certificate`` of problem b, in the units of Eq. (7).
-
-    It carries what :func:`npoint.verify.certify` needs to re-prove it in exact arithmetic
-    without re-solving: λ in the original frame (``lam``) and the proved shift ``delta``.
+def certificate_dict(out: BatchOutput, b: int) -> dict:
+    """The ``Estimate.certificate`` of problem b of a batch (:func:`certificate_from`).
 
     Parameters
     ----------
@@ -495,8 +560,36 @@ def certificate_dict(out: BatchOutput, b: int, row: dict[str, float] | None = No
         The core's output.
     b : int
         The problem.
-    row : dict, optional
-        The problem's :meth:`BatchOutput.row`, if already converted.
+
+    Returns
+    -------
+    dict
+    """
+    lam = (out.lam[b] * scale(out, b)).tolist()
+    return certificate_from(out.s[b].tolist(), lam)
+
+
+(_ERROR, _SCALE_EXP, _CERTIFIED, _REASON, _LOWER, _UPPER, _COST, _GAP, _GAP_REL, _TOL_ABS,
+ _TOL_REL, _ALLOWED, _FLOOR, _DELTA, _MIN_EIG, _STATIONARITY, _EPS_C, _EPS_Q, _RUMP_C, _SIGMA,
+ _MANIFOLD, _SEARCH, _SEARCH_STEPS) = (_COL[k] for k in (
+    "error", "scale_exp", "certified", "reason", "lower", "upper", "cost", "gap", "gap_rel",
+    "tol_abs", "tol_rel", "allowed", "floor", "delta", "min_eig", "stationarity", "eps_C",
+    "eps_Q", "rump_c", "sigma", "manifold", "search", "search_steps"))
+
+
+def certificate_from(s, lam: list[float]) -> dict:
+    """The ``Estimate.certificate`` of one problem, in the units of Eq. (7).
+
+    It carries what :func:`npoint.verify.certify` needs to re-prove it in exact arithmetic
+    without re-solving: λ in the original frame (``lam``) and the proved shift ``delta``.
+
+    Parameters
+    ----------
+    s : sequence of float
+        The problem's scalars :data:`SCALARS` (a row of ``BatchOutput.s``, or those of
+        :func:`run_one`).
+    lam : list of float
+        Its multipliers in the units of Eq. (7) (× 2^scale_exp).
 
     Returns
     -------
@@ -512,24 +605,21 @@ def certificate_dict(out: BatchOutput, b: int, row: dict[str, float] | None = No
     Lagrangian duality for Eq. (14): Q(λ) = C₀ − Σλᵢ Aᵢ ⪰ −δI proves f* ≥ bᵀλ − δ‖x‖²
     (J. Zhao, TPAMI 2020, Eq. (19)); the rounding-error bounds are docs/notes/rigour.md.
     """
-    g = (row if row is not None else out.row(b)).__getitem__
-    sc = math.ldexp(1.0, int(g("scale_exp")))
-    reason = REASONS[int(g("reason"))]
+    sc = math.ldexp(1.0, int(s[_SCALE_EXP]))
+    reason = REASONS[int(s[_REASON])]
     return {
-        "certified": bool(g("certified") > 0), "reason": reason,
-        "reason_text": REASON_TEXT[reason],
-        "lower_bound": g("lower"), "upper_bound": g("upper"), "cost": g("cost"),
-        "gap_abs": g("gap"), "gap_rel": g("gap_rel"),
-        "tol_rel": g("tol_rel"), "tol_abs": g("tol_abs"), "allowed_gap": g("allowed"),
-        "precision_floor": g("floor"),
+        "certified": s[_CERTIFIED] > 0, "reason": reason, "reason_text": REASON_TEXT[reason],
+        "lower_bound": s[_LOWER], "upper_bound": s[_UPPER], "cost": s[_COST],
+        "gap_abs": s[_GAP], "gap_rel": s[_GAP_REL], "tol_rel": s[_TOL_REL],
+        "tol_abs": s[_TOL_ABS], "allowed_gap": s[_ALLOWED], "precision_floor": s[_FLOOR],
         "formulation": "adjugate", "method": CERTIFICATE_METHOD,
-        "lam": (out.lam[b] * sc).tolist(), "delta": g("delta") * sc,
-        "min_eig": g("min_eig") * sc, "stationarity_residual": g("stationarity"),
-        "error_terms": {"eps_C": g("eps_C") * sc, "eps_Q": g("eps_Q") * sc,
-                        "rump_c": g("rump_c") * sc, "sigma": g("sigma") * sc,
-                        "manifold": g("manifold")},
-        "multiplier_search": SEARCH_NAMES[int(g("search"))],
-        "search_newton_steps": int(g("search_steps")),
+        "lam": lam, "delta": s[_DELTA] * sc,
+        "min_eig": s[_MIN_EIG] * sc, "stationarity_residual": s[_STATIONARITY],
+        "error_terms": {"eps_C": s[_EPS_C] * sc, "eps_Q": s[_EPS_Q] * sc,
+                        "rump_c": s[_RUMP_C] * sc, "sigma": s[_SIGMA] * sc,
+                        "manifold": s[_MANIFOLD]},
+        "multiplier_search": SEARCH_NAMES[int(s[_SEARCH])],
+        "search_newton_steps": int(s[_SEARCH_STEPS]),
     }
 
 

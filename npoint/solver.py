@@ -46,6 +46,10 @@ METHODS = ("fast", "sdp")
 
 
 def _check_options(polish, rank_threshold, pure_rotation_threshold, method, certify):
+    if (polish is True and certify is None and method == "fast"
+            and rank_threshold is RANK_THRESHOLD
+            and pure_rotation_threshold is PURE_ROTATION_THRESHOLD):
+        return  # the defaults
     if polish is not True and polish is not False:
         raise TypeError("polish must be True or False")
     if certify is not None and certify is not True and certify is not False:
@@ -186,7 +190,7 @@ def solve(
     start = None if init is None else check_init(init)
     est = _run_core(f1, f2, w, start, certify is not False, opts, pure_rotation_threshold,
                     Route.FAST, t_start)
-    if est.certified or certify is False:
+    if certify is False or est.certificate["certified"]:
         return est
     return _escalate(f1, f2, w, est, form, backend, rank_threshold, pure_rotation_threshold,
                      solver_options or {}, opts, t_start)
@@ -229,24 +233,57 @@ def check_init(init) -> tuple[np.ndarray, np.ndarray]:
 
 def _run_core(f1, f2, w, start, certify, opts, prt, path, t_start, *, mode="eight-point",
               **extra) -> Estimate:
-    n = len(f1)
-    init = None
-    if start is not None:
-        init = (start[0][None], start[1][None], np.array([True]))
-    out = core.run(f1, f2, w, np.array([0, n]), init=init, options=opts, certify=certify,
-                   start=mode)
-    row = out.row(0)
-    if row["error"]:
-        core.raise_for_input_errors(out)
-    cert = core.certificate_dict(out, 0, row) if certify else None
+    R, t, E, lam, s = core.run_one(f1, f2, w, init=start, options=opts, certify=certify,
+                                   start=mode)
+    core.raise_for_error(s)
+    cert = core.certificate_from(s, list(lam)) if certify else None
     timings = {"total": time.perf_counter() - t_start}
-    return estimate_from_core(out, 0, cert, prt, timings, path, row=row, **extra)
+    return estimate_from_scalars(R, t, E, s, len(f1), cert, prt, timings, path, **extra)
+
+
+_COST, _IN_FRONT, _PURE, _INITIAL_COST, _ITERATIONS = (core.COL[k] for k in (
+    "cost", "in_front", "pure_rotation", "initial_cost", "iterations"))
+
+
+def estimate_from_scalars(R: np.ndarray, t: np.ndarray, E: np.ndarray, s, n: int,
+                          cert: dict | None, prt: float, timings: dict, path: str,
+                          **extra) -> Estimate:
+    """The :class:`Estimate` of one problem from the core's pose and scalars.
+
+    Parameters
+    ----------
+    R, t, E : ndarray
+        The pose and ``[t]× R``.
+    s : sequence of float
+        The problem's scalars (:data:`npoint.core.SCALARS`).
+    n : int
+        Its number of correspondences.
+    cert : dict or None
+        Its certificate (:func:`npoint.core.certificate_from`), or None when none was computed.
+    prt : float
+        The pure-rotation threshold (§4.1).
+    timings : dict
+        Timings to store in the estimate.
+    path : Route
+        The route that produced the pose.
+    **extra
+        Further :class:`Estimate` fields (the SDP diagnostics of Algorithm 1).
+
+    Returns
+    -------
+    Estimate
+    """
+    stat = s[_PURE]
+    return Estimate(E=E, R=R, t=t, cost=s[_COST], n_points=n, n_in_front=int(s[_IN_FRONT]),
+                    pure_rotation=stat < prt, pure_rotation_statistic=stat,
+                    cost_before_polish=s[_INITIAL_COST], local_iterations=int(s[_ITERATIONS]),
+                    path=path, certificate=cert, timings=timings, **extra)
 
 
 def estimate_from_core(out: core.BatchOutput, b: int, cert: dict | None, prt: float,
-                       timings: dict, path: str, *, row: dict[str, float] | None = None,
-                       **extra) -> Estimate:
-    """The :class:`Estimate` of problem ``b`` of a :class:`core.BatchOutput`.
+                       timings: dict, path: str) -> Estimate:
+    """The :class:`Estimate` of problem ``b`` of a :class:`core.BatchOutput`
+    (:func:`estimate_from_scalars`).
 
     Parameters
     ----------
@@ -255,33 +292,20 @@ def estimate_from_core(out: core.BatchOutput, b: int, cert: dict | None, prt: fl
     b : int
         The problem.
     cert : dict or None
-        Its certificate (:func:`npoint.core.certificate_dict`), or None when none was computed.
+        Its certificate (:func:`npoint.core.certificate_dict`), or None.
     prt : float
         The pure-rotation threshold (§4.1).
     timings : dict
         Timings to store in the estimate.
     path : Route
         The route that produced the pose.
-    row : dict, optional
-        The problem's :meth:`~npoint.core.BatchOutput.row`, if already converted.
-    **extra
-        Further :class:`Estimate` fields (the SDP diagnostics of Algorithm 1).
 
     Returns
     -------
     Estimate
     """
-    g = row if row is not None else out.row(b)
-    R, t = out.R[b], out.t[b]
-    stat = g["pure_rotation"]
-    fields = dict(
-        E=out.E[b], R=R, t=t, cost=g["cost"], n_points=int(out.n_points[b]),
-        n_in_front=int(g["in_front"]), pure_rotation=stat < prt,
-        pure_rotation_statistic=stat, cost_before_polish=g["initial_cost"],
-        local_iterations=int(g["iterations"]), path=path, certificate=cert,
-        timings=timings)
-    fields.update(extra)
-    return Estimate(**fields)
+    return estimate_from_scalars(out.R[b], out.t[b], out.E[b], out.s[b].tolist(),
+                                 int(out.n_points[b]), cert, prt, timings, path)
 
 
 def _escalate(f1, f2, w, est, form, backend, rank_threshold, prt, solver_options, opts,

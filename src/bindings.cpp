@@ -60,6 +60,8 @@ const std::vector<std::string> kScalars = {
     "gap", "gap_rel", "tol_abs", "tol_rel", "allowed", "floor", "delta", "sigma", "eps_C",
     "eps_Q", "rump_c", "manifold", "attempts"};
 
+constexpr size_t kNumScalars = 34;
+
 void write_scalars(double* s, const npoint::ProblemResult& r) {
     const auto& v = r.verdict;
     const auto& m = r.mult;
@@ -72,19 +74,83 @@ void write_scalars(double* s, const npoint::ProblemResult& r) {
         double(int(m.status)), double(m.steps), double(v.certified), double(int(v.reason)),
         v.lower, v.upper, v.cost, v.gap, v.gap_rel, v.tol_abs, v.tol_rel, v.allowed, v.floor,
         v.delta, v.sigma, v.eps_C, v.eps_Q, v.rump_c, v.manifold, double(v.attempts)};
-    static_assert(sizeof(vals) / sizeof(double) == 34, "kScalars and write_scalars disagree");
+    static_assert(sizeof(vals) / sizeof(double) == kNumScalars, "kScalars and write_scalars disagree");
     std::copy(std::begin(vals), std::end(vals), s);
+}
+
+// The settings of a solve (Newton, multiplier search, tolerances), converted once per
+// npoint.core.CoreOptions (its `settings`), not per call.
+npoint::SolveOptions make_settings(int max_iter, double grad_tol, int max_retries,
+                                   std::vector<double> fractions, int max_newton, double tol_rel,
+                                   double tol_abs) {
+    npoint::SolveOptions opt;
+    opt.newton = {max_iter, grad_tol, max_retries};
+    opt.search.guess_fractions = std::move(fractions);
+    opt.search.max_newton = max_newton;
+    opt.tol = {tol_rel, tol_abs};
+    return opt;
+}
+
+// A tuple of floats, without an intermediate array (the single-problem path).
+nb::tuple float_tuple(const double* v, size_t n) {
+    PyObject* t = PyTuple_New(static_cast<Py_ssize_t>(n));
+    if (!t) throw nb::python_error();
+    for (size_t i = 0; i < n; ++i) {
+        PyObject* x = PyFloat_FromDouble(v[i]);
+        if (!x) {
+            Py_DECREF(t);
+            throw nb::python_error();
+        }
+        PyTuple_SET_ITEM(t, static_cast<Py_ssize_t>(i), x);
+    }
+    return nb::steal<nb::tuple>(t);
 }
 
 class Engine {
   public:
     npoint::AdjugateConstants c;
 
+    // One problem, the lean path of npoint.solve: (R, t, E, λ · 2^scale_exp as a tuple, the
+    // scalars of kScalars as a tuple).
+    nb::tuple solve1(In<double> f1, In<double> f2, nb::object w_obj, nb::object R0_obj,
+                     nb::object t0_obj, const npoint::SolveOptions& settings, bool certify,
+                     int start) {
+        Index n = 0;
+        const auto [a, b] = rows3_pair(f1, f2, n);
+        In<double> w_arr;
+        const double* w = optional_weights(w_obj, n, w_arr);
+        npoint::SolveOptions opt = settings;
+        opt.certify = certify;
+        opt.start = static_cast<npoint::Start>(start);
+        npoint::Mat3 R0;
+        npoint::Vec3 t0;
+        const bool given = !R0_obj.is_none();
+        if (given) {
+            R0 = mat3(nb::cast<In<double>>(R0_obj), "R0");
+            t0 = vec3(nb::cast<In<double>>(t0_obj), "t0");
+            opt.start = npoint::Start::given;
+        }
+        npoint::ProblemResult r;
+        {
+            nb::gil_scoped_release release;
+            npoint::Workspace ws;
+            r = npoint::solve_one(c, a, b, w, n, given ? &R0 : nullptr, given ? &t0 : nullptr,
+                                  opt, ws);
+        }
+        Out R = new_array({3, 3}), t = new_array({3}), E = new_array({3, 3});
+        Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R.data()) = r.R;
+        Eigen::Map<npoint::Vec3>(t.data()) = r.t;
+        Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(E.data()) =
+            npoint::skew(r.t) * r.R;
+        double s[kNumScalars];
+        write_scalars(s, r);
+        const npoint::Vec23 lam = r.mult.lam * std::ldexp(1.0, r.scale_exp);
+        return nb::make_tuple(R, t, E, float_tuple(lam.data(), 23), float_tuple(s, kNumScalars));
+    }
+
     nb::tuple solve(In<double> f1, In<double> f2, nb::object w_obj, In<int64_t> offsets,
-                    nb::object R0_obj, nb::object t0_obj, nb::object init_obj, int max_iter,
-                    double grad_tol, int max_retries, std::vector<double> fractions,
-                    int max_newton, double tol_rel, double tol_abs, bool certify, int start,
-                    int threads) {
+                    nb::object R0_obj, nb::object t0_obj, nb::object init_obj,
+                    const npoint::SolveOptions& settings, bool certify, int start, int threads) {
         Index n = 0;
         const auto [a, b] = rows3_pair(f1, f2, n);
         require(offsets.ndim() == 1 && offsets.shape(0) >= 2, "offsets must have B + 1 entries");
@@ -111,11 +177,7 @@ class Engine {
             t0 = t0_arr.data();
             has = has_arr.data();
         }
-        npoint::SolveOptions opt;
-        opt.newton = {max_iter, grad_tol, max_retries};
-        opt.search.guess_fractions = std::move(fractions);
-        opt.search.max_newton = max_newton;
-        opt.tol = {tol_rel, tol_abs};
+        npoint::SolveOptions opt = settings;
         opt.certify = certify;
         opt.start = static_cast<npoint::Start>(start);
         const size_t Bs = static_cast<size_t>(B);
@@ -208,10 +270,15 @@ NB_MODULE(_core, m) {
     m.attr("MAX_WEIGHT") = npoint::kMaxWeight;
     register_robust(m);
 
+    nb::class_<npoint::SolveOptions>(m, "Settings");
+    m.def("make_settings", &make_settings, "max_iter"_a, "grad_tol"_a, "max_retries"_a,
+          "fractions"_a, "max_newton"_a, "tol_rel"_a, "tol_abs"_a);
+
     nb::class_<Engine>(m, "Engine")
+        .def("solve1", &Engine::solve1, "f1"_a, "f2"_a, "w"_a.none(), "R0"_a.none(),
+             "t0"_a.none(), "settings"_a, "certify"_a, "start"_a)
         .def("solve", &Engine::solve, "f1"_a, "f2"_a, "w"_a.none(), "offsets"_a, "R0"_a.none(),
-             "t0"_a.none(), "has_init"_a.none(), "max_iter"_a, "grad_tol"_a, "max_retries"_a,
-             "fractions"_a, "max_newton"_a, "tol_rel"_a, "tol_abs"_a, "certify"_a, "start"_a,
+             "t0"_a.none(), "has_init"_a.none(), "settings"_a, "certify"_a, "start"_a,
              "threads"_a);
     m.def("make_engine", &make_engine);
 

@@ -101,7 +101,8 @@ class AdjugateSearch {
         const Mat8 Ae0 = c_.We.transpose() * Qe0 * c_.We;
         const Eigen::Matrix<double, 5, 5> Aa0 = c_.Wa.transpose() * Qa0 * c_.Wa;
         const int k = c_.k();
-        const double m0 = min_eig(Ae0);
+        double m0 = 0.0;  // λ_min(Āe0), estimated when Āe0 ≻ 0 (it only aims the guess)
+        if (!min_eig_estimate_pd(Ae0, m0)) m0 = min_eig(Ae0);
         Eigen::VectorXd best_s = Eigen::VectorXd::Zero(k);
         double best = -std::numeric_limits<double>::infinity();
         Multipliers out;
@@ -122,7 +123,7 @@ class AdjugateSearch {
                     best_s = s;
                     break;
                 }
-                const double mn = std::min(min_eig(Se), min_eig(Sa));
+                const double mn = block_min_eig(Se, Sa);
                 if (mn > best) {
                     best = mn;
                     best_s = s;
@@ -137,7 +138,7 @@ class AdjugateSearch {
             Mat8 Se;
             Eigen::Matrix<double, 5, 5> Sa;
             reduced(Ae0, Aa0, s, Se, Sa);
-            const double mn = std::min(min_eig(Se), min_eig(Sa));
+            const double mn = block_min_eig(Se, Sa);
             if (mn > best) {
                 best = mn;
                 best_s = s;
@@ -185,6 +186,18 @@ class AdjugateSearch {
   private:
     const AdjugateConstants& c_;
 
+    // min(λ_min(Se), λ_min(Sa)): the eigenvalues of a block that fails the Cholesky test (so
+    // the value is exact when it is ≤ 0); when both pass, the smaller of their estimates from
+    // above (min_eig_estimate_pd). It steers the search; no bound is taken from it.
+    static double block_min_eig(const Mat8& Se, const Eigen::Matrix<double, 5, 5>& Sa) {
+        double me = 0.0, ma = 0.0;
+        const bool pd_e = min_eig_estimate_pd(Se, me), pd_a = min_eig_estimate_pd(Sa, ma);
+        if (pd_e && pd_a) return std::min(me, ma);
+        if (pd_e) return min_eig(Sa);
+        if (pd_a) return min_eig(Se);
+        return std::min(min_eig(Se), min_eig(Sa));
+    }
+
     void blocks(const Mat9& Ct, const Vec23& lam, Mat9& Qe, Mat6& Qa) const {
         Mat15 S;
         weighted_sum(lam, S);
@@ -215,7 +228,7 @@ class AdjugateSearch {
         Mat8 Se;
         Mat5_ Sa;
         reduced(Ae0, Aa0, s, Se, Sa);
-        const double lmin = std::min(min_eig(Se), min_eig(Sa));
+        const double lmin = block_min_eig(Se, Sa);
         const double scale = std::max(Se.cwiseAbs().maxCoeff(), Sa.cwiseAbs().maxCoeff());
         const double delta = std::max(std::fabs(lmin), 1e-6 * scale);
         double tau = lmin - delta;
@@ -236,12 +249,14 @@ class AdjugateSearch {
             }
             cholesky(Se - tau * Ie, Le);
             cholesky(Sa - tau * Ia, La);
+            const Mat8 Lie = lower_inverse(Le);
+            const Mat5_ Lia = lower_inverse(La);
             for (int j = 0; j < k; ++j) {
-                Ye[j] = whiten(Le, c_.Me[j]);
-                Ya[j] = whiten(La, c_.Ma[j]);
+                Ye[j].noalias() = Lie * c_.Me[j] * Lie.transpose();
+                Ya[j].noalias() = Lia * c_.Ma[j] * Lia.transpose();
             }
-            Ye[k] = whiten(Le, Ie);
-            Ya[k] = whiten(La, Ia);
+            Ye[k].noalias() = Lie * Lie.transpose();
+            Ya[k].noalias() = Lia * Lia.transpose();
             for (int i = 0; i <= k; ++i) {
                 grad(i) = Ye[i].trace() + Ya[i].trace();
                 for (int j = 0; j <= i; ++j)

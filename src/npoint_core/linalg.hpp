@@ -86,24 +86,39 @@ V cholesky_solve(const M& L, const V& b) {
     return x;
 }
 
-// L⁻¹ S L⁻ᵀ for lower-triangular L (two triangular solves, column by column).
+// An estimate from above of λ_min(S) for a symmetric S that passes the Cholesky test: the
+// Rayleigh quotient after `iters` steps of inverse iteration from a fixed generic start
+// (error ∝ (λ₁/λ₂)^(2·iters)). False, and no estimate, when the factorisation fails. It only
+// aims the closed-form multiplier guess (adjugate.hpp); no bound is ever taken from it.
 template <class M>
-M whiten(const M& L, const M& S) {
+bool min_eig_estimate_pd(const M& S, double& lmin, int iters = 4) {
+    M L;
+    if (!cholesky(S, L)) return false;
+    using V = Eigen::Matrix<double, M::RowsAtCompileTime, 1>;
+    V x;
+    for (int i = 0; i < x.size(); ++i) x(i) = 1.0 + 0.37 * i;
+    x.normalize();
+    for (int k = 0; k < iters; ++k) x = cholesky_solve(L, x).normalized();
+    lmin = x.dot(S * x);
+    return true;
+}
+
+// L⁻¹ for lower-triangular L with a non-zero diagonal (forward substitution on I); the
+// barrier search whitens with it as L⁻¹ S L⁻ᵀ (a search step only, never part of a bound).
+template <class M>
+M lower_inverse(const M& L) {
     const int n = static_cast<int>(L.rows());
-    M X, Y;
-    for (int c = 0; c < n; ++c)
-        for (int i = 0; i < n; ++i) {
-            double s = S(i, c);
-            for (int k = 0; k < i; ++k) s -= L(i, k) * X(k, c);
-            X(i, c) = s / L(i, i);
+    M X = M::Zero();
+    for (int i = 0; i < n; ++i) {
+        const double r = 1.0 / L(i, i);
+        X(i, i) = r;
+        for (int c = 0; c < i; ++c) {
+            double s = 0.0;
+            for (int k = c; k < i; ++k) s -= L(i, k) * X(k, c);
+            X(i, c) = s * r;
         }
-    for (int r = 0; r < n; ++r)
-        for (int i = 0; i < n; ++i) {
-            double s = X(r, i);
-            for (int k = 0; k < i; ++k) s -= L(i, k) * Y(r, k);
-            Y(r, i) = s / L(i, i);
-        }
-    return Y;
+    }
+    return X;
 }
 
 inline double det3(const Mat3& A) {

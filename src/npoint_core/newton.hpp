@@ -29,6 +29,46 @@ inline Mat9 factor(const Eig9& eig) {
     return s.asDiagonal() * eig.vectors.transpose();
 }
 
+// The factor of Newton's cost and the 8-point start from a scaled C (tr C ≈ 1), without the
+// eigendecomposition where possible: L = Gᵀ for the Cholesky factor G Gᵀ = C + εI,
+// ε = 2⁻⁴³ tr C (it exists for the rank-8 C of exact data; on the essential manifold
+// ‖e‖² = 2, so ε adds the constant 2ε to the cost: same minimiser, same steps), and the
+// eigenvector of C's smallest eigenvalue by inverse iteration with G (C + εI has C's
+// eigenvectors). When the iteration does not settle — the two smallest eigenvalues nearly
+// equal — or G does not exist, the eigendecomposition gives both (offset 0).
+struct StartFactor {
+    Mat9 L;              // LᵀL = C + offset·I
+    double offset = 0.0;
+    Vec9 v0;             // unit eigenvector of the smallest eigenvalue of C
+};
+
+inline StartFactor start_factor(const Mat9& C, int max_iter = 30) {
+    StartFactor out;
+    const double eps = std::ldexp(C.trace(), -43);
+    Mat9 G;
+    if (cholesky(C + eps * Mat9::Identity(), G)) {
+        Vec9 x;
+        for (int i = 0; i < 9; ++i) x(i) = 1.0 + 0.37 * i;
+        x.normalize();
+        for (int k = 0; k < max_iter; ++k) {
+            Vec9 y = cholesky_solve(G, x).normalized();
+            if (y.dot(x) < 0.0) y = -y;
+            const double d = (y - x).norm();
+            x = y;
+            if (d < 1e-14) {
+                out.L = G.transpose();
+                out.offset = eps;
+                out.v0 = x;
+                return out;
+            }
+        }
+    }
+    const Eig9 eig = eig9(C);
+    out.L = factor(eig);
+    out.v0 = eig.vectors.col(0);
+    return out;
+}
+
 inline double cost_L(const Mat9& L, const Mat3& R, const Vec3& t) {
     return (L * vec_rm(skew(t) * R)).squaredNorm();
 }
@@ -84,7 +124,9 @@ inline void derivatives(const Mat9& L, const Mat3& R, const Vec3& t, const Vec3&
 // tangent plane at t. Never returns a higher cost. `L` is the factor of C (scaled so that
 // tr C ≈ 1 for grad_tol to be meaningful). Near the minimiser f is flat to rounding; a small
 // undamped step is accepted when it does not raise f beyond that noise (64·2⁻⁵² relative).
-inline NewtonResult refine(const Mat9& L, Mat3 R, Vec3 t, const NewtonOptions& opt) {
+// `offset`: LᵀL = C + offset·I (start_factor); the costs reported are those of C.
+inline NewtonResult refine(const Mat9& L, Mat3 R, Vec3 t, const NewtonOptions& opt,
+                           double offset = 0.0) {
     constexpr double eps = 2.0 * kU;
     t /= t.norm();
     const Mat9 C = L.transpose() * L;
@@ -148,7 +190,9 @@ inline NewtonResult refine(const Mat9& L, Mat3 R, Vec3 t, const NewtonOptions& o
     }
     const Svd3 svd = svd3(R);
     R = svd.U * svd.V.transpose();
-    NewtonResult out{R, t, cost_L(L, R, t), f0, it, g_norm, converged};
+    const double off = 2.0 * offset;  // ε‖e‖², ‖e‖² = 2
+    NewtonResult out{R, t, std::max(cost_L(L, R, t) - off, 0.0), std::max(f0 - off, 0.0), it,
+                     g_norm, converged};
     return out;
 }
 

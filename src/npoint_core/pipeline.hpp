@@ -114,24 +114,20 @@ inline ProblemResult solve_one(const AdjugateConstants& c, const double* f1, con
     out.W = dm.W;
     out.scale_exp = std::ilogb(dm.C.trace());
     const Mat9 Cs = dm.C * std::ldexp(1.0, -out.scale_exp);
-    const Eig9 eig = eig9(Cs);
-    const Mat9 L = factor(eig);
+    const StartFactor sf = start_factor(Cs);
     Mat3 R;
     Vec3 t;
     if (opt.start == Start::given && R0 && t0) {
         R = *R0;
         t = *t0 / t0->norm();
+    } else if (opt.start == Start::second_eigenvector) {
+        // project to the manifold first (its SVD may not be (1, 1, 0))
+        const Svd3 svd = svd3(unvec_rm(Vec9(eig9(Cs).vectors.col(1))));
+        first_factorisation(svd.U * Vec3(1.0, 1.0, 0.0).asDiagonal() * svd.V.transpose(), R, t);
     } else {
-        const int col = opt.start == Start::second_eigenvector ? 1 : 0;
-        const Vec9 v = eig.vectors.col(col);
-        Mat3 E = unvec_rm(v);
-        if (col == 1) {  // project to the manifold first (its SVD may not be (1, 1, 0))
-            const Svd3 svd = svd3(E);
-            E = svd.U * Vec3(1.0, 1.0, 0.0).asDiagonal() * svd.V.transpose();
-        }
-        first_factorisation(E, R, t);
+        first_factorisation(unvec_rm(sf.v0), R, t);
     }
-    out.newton = refine(L, R, t, opt.newton);
+    out.newton = refine(sf.L, R, t, opt.newton, sf.offset);
     const Cheirality ch = choose_cheirality(g1, g2, n, out.newton.R, out.newton.t);
     out.R = ch.R;
     out.t = ch.t;
