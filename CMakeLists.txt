@@ -47,6 +47,10 @@ target_compile_features(_core PRIVATE cxx_std_17)
 # rounding to nearest and no reassociation: no fast-math, no contraction into FMA (which would
 # also make results depend on the machine). -O3 (not -O2): 26 % faster solves, same IEEE semantics.
 target_compile_options(_core PRIVATE -O3 -ffp-contract=off -fno-fast-math -Wall)
+# All our matrices are small (≤ 15 × 15 fixed, ≤ 23 dynamic): coefficient-based products for
+# them, not Eigen's blocked GEMM (whose packing dominated the 9×9 × 9×5 products of the
+# Newton step and the canonical-frame transforms: 10–15 % of a solve).
+target_compile_definitions(_core PRIVATE EIGEN_GEMM_TO_COEFFBASED_THRESHOLD=48)
 find_package(Threads REQUIRED)
 target_link_libraries(_core PRIVATE Threads::Threads)
 

@@ -492,8 +492,8 @@ NB_MODULE(_core, m) {
         const npoint::Mat9 Cm = mat9(C, "C");
         const npoint::Mat3 Rm = mat3(R, "R");
         const npoint::Vec3 tv = vec3(t, "t").normalized();
-        const npoint::Eig9 eig = npoint::eig9(Cm);
-        const npoint::Mat9 L = npoint::factor(eig);
+        const npoint::StartFactor sf = npoint::start_factor(Cm);
+        const npoint::Mat9& L = sf.L;
         npoint::Vec3 b1, b2;
         npoint::tangent_basis(tv, b1, b2);
         npoint::Vec5 g;
@@ -506,7 +506,41 @@ NB_MODULE(_core, m) {
             bo.data()[i] = b1(i);
             bo.data()[3 + i] = b2(i);
         }
-        return nb::make_tuple(npoint::cost_L(L, Rm, tv), go, Ho, bo);
+        const double f = npoint::cost_L(L, Rm, tv) -
+                         sf.offset * npoint::vec_rm(npoint::skew(tv) * Rm).squaredNorm();
+        return nb::make_tuple(f, go, Ho, bo);
+    });
+
+    m.def("start_factor", [](In<double> C) {
+        // (L, offset, v0) of the 8-point start and Newton's cost (newton.hpp)
+        const npoint::Mat9 Cm = mat9(C, "C");
+        const npoint::StartFactor sf = npoint::start_factor(Cm);
+        Out L = new_array({9, 9}), v = new_array({9});
+        Eigen::Map<Eigen::Matrix<double, 9, 9, Eigen::RowMajor>>(L.data()) = sf.L;
+        Eigen::Map<npoint::Vec9>(v.data()) = sf.v0;
+        return nb::make_tuple(L, sf.offset, v);
+    });
+
+    m.def("ulp_bounds", [](In<double> x) {
+        // (up(x), down(x)) elementwise: the one-ulp roundings of the error analysis (common.hpp)
+        require(x.ndim() == 1, "x must be a vector");
+        const size_t n = x.shape(0);
+        Out u = new_array({n}), d = new_array({n});
+        for (size_t i = 0; i < n; ++i) {
+            u.data()[i] = npoint::up(x.data()[i]);
+            d.data()[i] = npoint::down(x.data()[i]);
+        }
+        return nb::make_tuple(u, d);
+    });
+
+    m.def("min_eig_estimate", [](In<double> S) {
+        // (passes the Cholesky test, estimate from above of λ_min) for an 8×8 S (linalg.hpp)
+        require(S.ndim() == 2 && S.shape(0) == 8 && S.shape(1) == 8, "S must be (8, 8)");
+        const Eigen::Matrix<double, 8, 8> Sm =
+            Eigen::Map<const Eigen::Matrix<double, 8, 8, Eigen::RowMajor>>(S.data());
+        double lmin = 0.0;
+        const bool ok = npoint::min_eig_estimate_pd(Sm, lmin);
+        return nb::make_tuple(ok, lmin);
     });
 
     m.def("refine", [](In<double> C, In<double> R, In<double> t, int max_iter, double grad_tol,
@@ -517,8 +551,8 @@ NB_MODULE(_core, m) {
         npoint::NewtonResult r;
         {
             nb::gil_scoped_release release;
-            const npoint::Eig9 eig = npoint::eig9(Cm);
-            r = npoint::refine(npoint::factor(eig), Rm, tv, {max_iter, grad_tol, max_retries});
+            const npoint::StartFactor sf = npoint::start_factor(Cm);
+            r = npoint::refine(sf.L, Rm, tv, {max_iter, grad_tol, max_retries}, sf.offset);
         }
         Out Ro = new_array({3, 3}), to = new_array({3});
         Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(Ro.data()) = r.R;

@@ -93,6 +93,74 @@ def test_newton_matches_the_numpy_reference(seed):
     assert got.initial_cost == pytest.approx(ref.initial_cost, rel=1e-12)
 
 
+@pytest.mark.parametrize("seed,fov,noise", [(0, 360.0, 0.5), (1, 60.0, 0.5), (2, 360.0, 0.0),
+                                             (3, 45.0, 2.0),
+                                             (3, 60.0, 2.0)])
+def test_start_factor_matches_the_eigendecomposition(seed, fov, noise):
+    """The 8-point start and Newton's factor without the eigendecomposition (newton.hpp):
+    v0 is numpy's eigenvector of the smallest eigenvalue of C, and LᵀL = C + offset·I to
+    rounding, also for the rank-8 C of noise-free data."""
+    sc, p = _scene(seed, fov=fov, noise=noise)
+    C = p.C_scaled
+    L, offset, v0 = _core.start_factor(C)
+    vals, vecs = np.linalg.eigh(C)
+    # the iteration settles unless the two smallest eigenvalues are within ~½ of each other
+    iterated = vals[0] / vals[1] < 0.3
+    assert (0 < offset <= 2.0**-43 * np.trace(C) * (1 + 1e-15)) if iterated else offset >= 0
+    assert min(np.abs(v0 - vecs[:, 0]).max(), np.abs(v0 + vecs[:, 0]).max()) < 1e-9
+    assert np.abs(L.T @ L - C - offset * np.eye(9)).max() <= 1e-14 * np.trace(C)
+    if noise == 0.0:  # v0 is then vec(E) of the true pose up to scale and sign
+        e = sc.E.ravel() / np.linalg.norm(sc.E)
+        assert min(np.abs(v0 - e).max(), np.abs(v0 + e).max()) < 1e-7
+
+
+def test_start_factor_falls_back_to_the_eigendecomposition_on_a_double_eigenvalue():
+    """Two equal smallest eigenvalues: inverse iteration does not settle, the eigenvectors
+    decide (offset 0, LᵀL = C, v0 in the two-dimensional eigenspace)."""
+    rng = np.random.default_rng(0)
+    Q, _ = np.linalg.qr(rng.normal(size=(9, 9)))
+    d = np.array([1e-3, 1e-3, 0.05, 0.1, 0.1, 0.12, 0.15, 0.2, 0.27])
+    C = (Q * d) @ Q.T
+    C = 0.5 * (C + C.T)
+    L, offset, v0 = _core.start_factor(C)
+    assert offset == 0.0
+    assert np.abs(L.T @ L - C).max() <= 1e-14
+    assert np.linalg.norm(Q[:, :2].T @ v0) == pytest.approx(1.0, abs=1e-10)
+
+
+def test_one_ulp_roundings_are_nextafter():
+    """up/down of the error analysis (common.hpp, inline bit arithmetic) are exactly
+    nextafter(x, ±∞), at zeros, subnormals, the largest float, infinities and NaN too."""
+    rng = np.random.default_rng(2)
+    tiny, big = np.nextafter(0.0, 1.0), np.finfo(float).max
+    x = np.concatenate([rng.normal(size=1000) * 10.0 ** rng.uniform(-300, 300, 1000),
+                        [0.0, -0.0, tiny, -tiny, 2 * tiny, big, -big, np.inf, -np.inf, 1.0,
+                         -1.0, np.finfo(float).tiny, -np.finfo(float).tiny, np.nan]])
+    up, down = _core.ulp_bounds(x)
+    with np.errstate(over="ignore"):  # nextafter(±max, ±∞) = ±∞ is the point
+        np.testing.assert_array_equal(up, np.nextafter(x, np.inf))
+        np.testing.assert_array_equal(down, np.nextafter(x, -np.inf))
+
+
+def test_min_eig_estimate_is_from_above_and_close():
+    """The estimate that aims the multiplier guess (linalg.hpp): λ_min ≤ estimate, within a
+    few per cent unless the two smallest eigenvalues are close; refused when not SPD."""
+    rng = np.random.default_rng(1)
+    rel = []
+    for _ in range(300):
+        Q, _ = np.linalg.qr(rng.normal(size=(8, 8)))
+        d = 10.0 ** rng.uniform(-6, 0, 8)
+        S = (Q * d) @ Q.T
+        S = 0.5 * (S + S.T)
+        ok, est = _core.min_eig_estimate(S)
+        lo = np.linalg.eigvalsh(S)[0]
+        assert ok and est >= lo * (1 - 1e-9)
+        rel.append((est - lo) / lo)
+    assert np.median(rel) < 1e-3
+    ok, _ = _core.min_eig_estimate(np.diag([1.0, 1, 1, 1, 1, 1, 1, -1e-3]))
+    assert not ok
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_newton_gradient_and_hessian_match_finite_differences(seed):
     """g and H of the Newton step against central differences of the pulled-back cost

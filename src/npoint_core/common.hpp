@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace npoint {
@@ -30,15 +31,25 @@ constexpr double kEta = 0x1p-1074;
 // gamma_k = k u / (1 - k u) (Higham, Lemma 3.1) for integer k < 2^52, evaluated so that the
 // computed value is >= the exact one: k u and 1 - k u are exact, and the correctly rounded
 // quotient is moved up by one ulp.
+inline double up(double x);
 inline double gamma(double k) {
     const double ku = k * kU;
-    return std::nextafter(ku / (1.0 - ku), std::numeric_limits<double>::infinity());
+    return up(ku / (1.0 - ku));
 }
 
 // x rounded up / down by one ulp: a computed value within half an ulp of the exact result
-// becomes a rigorous upper / lower bound of it.
-inline double up(double x) { return std::nextafter(x, std::numeric_limits<double>::infinity()); }
-inline double down(double x) { return std::nextafter(x, -std::numeric_limits<double>::infinity()); }
+// becomes a rigorous upper / lower bound of it. std::nextafter(x, ±∞) on the bit pattern
+// (inline: the libm call cost ~1 µs per certificate): ±0 ↦ ±η, NaN and the far infinity stay.
+inline double up(double x) {
+    if (!(x < std::numeric_limits<double>::infinity())) return x;  // +∞, NaN
+    if (x == 0.0) return kEta;
+    std::uint64_t b;
+    std::memcpy(&b, &x, sizeof b);
+    b = x > 0.0 ? b + 1 : b - 1;  // the next larger magnitude, or the next smaller one
+    std::memcpy(&x, &b, sizeof b);
+    return x;
+}
+inline double down(double x) { return -up(-x); }
 
 inline Mat3 skew(const Vec3& v) {
     Mat3 S;

@@ -86,23 +86,6 @@ V cholesky_solve(const M& L, const V& b) {
     return x;
 }
 
-// An estimate from above of λ_min(S) for a symmetric S that passes the Cholesky test: the
-// Rayleigh quotient after `iters` steps of inverse iteration from a fixed generic start
-// (error ∝ (λ₁/λ₂)^(2·iters)). False, and no estimate, when the factorisation fails. It only
-// aims the closed-form multiplier guess (adjugate.hpp); no bound is ever taken from it.
-template <class M>
-bool min_eig_estimate_pd(const M& S, double& lmin, int iters = 4) {
-    M L;
-    if (!cholesky(S, L)) return false;
-    using V = Eigen::Matrix<double, M::RowsAtCompileTime, 1>;
-    V x;
-    for (int i = 0; i < x.size(); ++i) x(i) = 1.0 + 0.37 * i;
-    x.normalize();
-    for (int k = 0; k < iters; ++k) x = cholesky_solve(L, x).normalized();
-    lmin = x.dot(S * x);
-    return true;
-}
-
 // L⁻¹ for lower-triangular L with a non-zero diagonal (forward substitution on I); the
 // barrier search whitens with it as L⁻¹ S L⁻ᵀ (a search step only, never part of a bound).
 template <class M>
@@ -119,6 +102,24 @@ M lower_inverse(const M& L) {
         }
     }
     return X;
+}
+
+// An estimate from above of λ_min(S) for a symmetric S that passes the Cholesky test: the
+// Rayleigh quotient after `iters` steps of inverse iteration from a fixed generic start
+// (error ∝ (λ₁/λ₂)^(2·iters)). False, and no estimate, when the factorisation fails. It only
+// aims the closed-form multiplier guess (adjugate.hpp); no bound is ever taken from it.
+template <class M>
+bool min_eig_estimate_pd(const M& S, double& lmin, int iters = 4) {
+    M L;
+    if (!cholesky(S, L)) return false;
+    const M Li = lower_inverse(L);  // S⁻¹ = Liᵀ Li
+    using V = Eigen::Matrix<double, M::RowsAtCompileTime, 1>;
+    V x;
+    for (int i = 0; i < x.size(); ++i) x(i) = 1.0 + 0.37 * i;
+    x.normalize();
+    for (int k = 0; k < iters; ++k) x = (Li.transpose() * (Li * x)).normalized();
+    lmin = x.dot(S * x);
+    return true;
 }
 
 inline double det3(const Mat3& A) {

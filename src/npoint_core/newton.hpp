@@ -42,16 +42,17 @@ struct StartFactor {
     Vec9 v0;             // unit eigenvector of the smallest eigenvalue of C
 };
 
-inline StartFactor start_factor(const Mat9& C, int max_iter = 30) {
+inline StartFactor start_factor(const Mat9& C, int max_iter = 40) {
     StartFactor out;
     const double eps = std::ldexp(C.trace(), -43);
     Mat9 G;
     if (cholesky(C + eps * Mat9::Identity(), G)) {
+        const Mat9 Gi = lower_inverse(G);  // (C + εI)⁻¹ = Giᵀ Gi
         Vec9 x;
         for (int i = 0; i < 9; ++i) x(i) = 1.0 + 0.37 * i;
         x.normalize();
         for (int k = 0; k < max_iter; ++k) {
-            Vec9 y = cholesky_solve(G, x).normalized();
+            Vec9 y = (Gi.transpose() * (Gi * x)).normalized();
             if (y.dot(x) < 0.0) y = -y;
             const double d = (y - x).norm();
             x = y;
