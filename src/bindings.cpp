@@ -208,7 +208,7 @@ Engine make_engine(In<double> P9, In<double> NZ, In<double> We,
     Engine e;
     auto& c = e.c;
     require(P9.ndim() == 2 && P9.shape(0) == 23 && P9.shape(1) == 9, "P9 must be (23, 9)");
-    require(NZ.ndim() == 2 && NZ.shape(0) == 23, "NZ must be (23, k)");
+    require(NZ.ndim() == 2 && NZ.shape(0) == 23 && NZ.shape(1) <= 23, "NZ must be (23, k ≤ 23)");
     const Index k = static_cast<Index>(NZ.shape(1));
     require(Me.ndim() == 3 && Index(Me.shape(0)) == k && Me.shape(1) == 8 && Me.shape(2) == 8,
             "Me must be (k, 8, 8)");

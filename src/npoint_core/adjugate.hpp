@@ -24,6 +24,11 @@ using Vec23 = Eigen::Matrix<double, 23, 1>;
 constexpr int kM = 23;   // constraints of the adjugate formulation
 constexpr int kN = 15;   // its variables x = [e; t; q]
 
+// Vectors and matrices over the multiplier family (k ≤ kM directions) and τ: dynamic size
+// with inline storage, so that the search allocates nothing.
+using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kM + 1, 1>;
+using MatK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kM + 1, kM + 1>;
+
 struct Nonzero {
     int i, p, q;  // constraint i has entry a at (p, q) of its 15×15 matrix
     double a;
@@ -103,7 +108,7 @@ class AdjugateSearch {
         const int k = c_.k();
         double m0 = 0.0;  // λ_min(Āe0), estimated when Āe0 ≻ 0 (it only aims the guess)
         if (!min_eig_estimate_pd(Ae0, m0)) m0 = min_eig(Ae0);
-        Eigen::VectorXd best_s = Eigen::VectorXd::Zero(k);
+        VecK best_s = VecK::Zero(k);
         double best = -std::numeric_limits<double>::infinity();
         Multipliers out;
         out.status = Search::closed_form;
@@ -113,17 +118,18 @@ class AdjugateSearch {
             for (double f : opt.guess_fractions) {
                 const Eigen::Matrix<double, 5, 5> target =
                     Aa0 - f * m0 * Eigen::Matrix<double, 5, 5>::Identity();
-                const Eigen::VectorXd s =
+                const VecK s =
                     c_.Ap * Eigen::Map<const Eigen::Matrix<double, 25, 1>>(target.data());
                 Mat8 Se;
                 Eigen::Matrix<double, 5, 5> Sa;
                 reduced(Ae0, Aa0, s, Se, Sa);
-                if (cholesky(Se, Le) && cholesky(Sa, La)) {
+                const bool pd_e = cholesky(Se, Le);
+                if (pd_e && cholesky(Sa, La)) {
                     best = 0.0;
                     best_s = s;
                     break;
                 }
-                const double mn = block_min_eig(Se, Sa);
+                const double mn = pd_e ? min_eig(Sa) : block_min_eig(Se, Sa);
                 if (mn > best) {
                     best = mn;
                     best_s = s;
@@ -134,7 +140,7 @@ class AdjugateSearch {
             best = std::min(m0, min_eig(Aa0));
         if (!(best >= 0.0)) {
             int steps = 0;
-            const Eigen::VectorXd s = barrier(Ae0, Aa0, best_s, opt.max_newton, steps);
+            const VecK s = barrier(Ae0, Aa0, best_s, opt.max_newton, steps);
             Mat8 Se;
             Eigen::Matrix<double, 5, 5> Sa;
             reduced(Ae0, Aa0, s, Se, Sa);
@@ -186,6 +192,14 @@ class AdjugateSearch {
   private:
     const AdjugateConstants& c_;
 
+    // Σ log Lₐₐ (= ½ log det of L Lᵀ) with one logarithm when the product stays normal.
+    template <class M>
+    static double log_diag_sum(const M& L) {
+        const double p = L.diagonal().prod();
+        if (std::isnormal(p)) return std::log(p);
+        return L.diagonal().array().log().sum();
+    }
+
     // min(λ_min(Se), λ_min(Sa)): the eigenvalues of a block that fails the Cholesky test (so
     // the value is exact when it is ≤ 0); when both pass, the smaller of their estimates from
     // above (min_eig_estimate_pd). It steers the search; no bound is taken from it.
@@ -205,8 +219,9 @@ class AdjugateSearch {
         Qa = -S.bottomRightCorner<6, 6>();
     }
 
-    void reduced(const Mat8& Ae0, const Eigen::Matrix<double, 5, 5>& Aa0,
-                 const Eigen::VectorXd& s, Mat8& Se, Eigen::Matrix<double, 5, 5>& Sa) const {
+    template <class V>
+    void reduced(const Mat8& Ae0, const Eigen::Matrix<double, 5, 5>& Aa0, const V& s, Mat8& Se,
+                 Eigen::Matrix<double, 5, 5>& Sa) const {
         Se = Ae0;
         Sa = Aa0;
         for (int j = 0; j < s.size(); ++j) {
@@ -219,12 +234,12 @@ class AdjugateSearch {
     // Ā(s) ≻ 0. Minimises −τ/μ − log det(Āe − τI) − log det(Āa − τI) by Newton steps with a
     // feasibility-keeping backtracking line search, dividing μ by 10 when the Newton
     // decrement is small.
-    Eigen::VectorXd barrier(const Mat8& Ae0, const Eigen::Matrix<double, 5, 5>& Aa0,
-                            const Eigen::VectorXd& s0, int max_newton, int& steps) const {
+    VecK barrier(const Mat8& Ae0, const Eigen::Matrix<double, 5, 5>& Aa0, const VecK& s0,
+                 int max_newton, int& steps) const {
         using Mat5_ = Eigen::Matrix<double, 5, 5>;
         const int k = static_cast<int>(s0.size());
         const int nv = 8 + 5;
-        Eigen::VectorXd s = s0;
+        VecK s = s0;
         Mat8 Se;
         Mat5_ Sa;
         reduced(Ae0, Aa0, s, Se, Sa);
@@ -237,10 +252,10 @@ class AdjugateSearch {
         Mat5_ La;
         const Mat8 Ie = Mat8::Identity();
         const Mat5_ Ia = Mat5_::Identity();
-        std::vector<Mat8> Ye(k + 1);
-        std::vector<Mat5_> Ya(k + 1);
-        Eigen::VectorXd z(k + 1), grad(k + 1);
-        Eigen::MatrixXd H(k + 1, k + 1);
+        std::vector<Mat8> Pe(k + 1), Pet(k + 1);
+        std::vector<Mat5_> Pa(k + 1), Pat(k + 1);
+        VecK z(k + 1), grad(k + 1), dz(k + 1);
+        MatK H(k + 1, k + 1), LH(k + 1, k + 1);
         for (int it = 0; it < max_newton; ++it) {
             // τ lags λ_min(Ā(s)) on the central path: test Ā(s) ≻ 0 itself
             if (tau > 0.0 || (cholesky(Se, Le) && cholesky(Sa, La))) {
@@ -249,25 +264,37 @@ class AdjugateSearch {
             }
             cholesky(Se - tau * Ie, Le);
             cholesky(Sa - tau * Ia, La);
+            // gradient tr(Sᵢ⁻¹Mⱼ) and Hessian tr(S⁻¹MᵢS⁻¹Mⱼ) of −log det from Pⱼ = S⁻¹Mⱼ
+            // (one product per direction; Pⱼᵀ = MⱼS⁻¹ since both are symmetric)
             const Mat8 Lie = lower_inverse(Le);
             const Mat5_ Lia = lower_inverse(La);
+            const Mat8 Sie = Lie.transpose() * Lie;
+            const Mat5_ Sia = Lia.transpose() * Lia;
             for (int j = 0; j < k; ++j) {
-                Ye[j].noalias() = Lie * c_.Me[j] * Lie.transpose();
-                Ya[j].noalias() = Lia * c_.Ma[j] * Lia.transpose();
+                Pe[j].noalias() = Sie * c_.Me[j];
+                Pa[j].noalias() = Sia * c_.Ma[j];
             }
-            Ye[k].noalias() = Lie * Lie.transpose();
-            Ya[k].noalias() = Lia * Lia.transpose();
+            Pe[k] = Sie;
+            Pa[k] = Sia;
+            for (int j = 0; j <= k; ++j) {
+                Pet[j] = Pe[j].transpose();
+                Pat[j] = Pa[j].transpose();
+            }
             for (int i = 0; i <= k; ++i) {
-                grad(i) = Ye[i].trace() + Ya[i].trace();
+                grad(i) = Pe[i].trace() + Pa[i].trace();
                 for (int j = 0; j <= i; ++j)
                     H(i, j) = H(j, i) =
-                        Ye[i].cwiseProduct(Ye[j]).sum() + Ya[i].cwiseProduct(Ya[j]).sum();
+                        Pe[i].cwiseProduct(Pet[j]).sum() + Pa[i].cwiseProduct(Pat[j]).sum();
             }
             grad(k) -= 1.0 / mu;
-            const Eigen::VectorXd dz = lu_solve(H, -grad);
+            // H is a Gram matrix (of the whitened directions): positive definite unless they
+            // are dependent, then LU
+            if (cholesky(H, LH))
+                dz = cholesky_solve(LH, VecK(-grad));
+            else
+                dz = lu_solve(Eigen::MatrixXd(H), Eigen::VectorXd(-grad));
             const double dec2 = -grad.dot(dz);
-            const double f0 = -tau / mu - 2.0 * (Le.diagonal().array().log().sum() +
-                                                 La.diagonal().array().log().sum());
+            const double f0 = -tau / mu - 2.0 * (log_diag_sum(Le) + log_diag_sum(La));
             double alpha = 1.0;
             bool accepted = false;
             Mat8 Se1;
@@ -278,8 +305,7 @@ class AdjugateSearch {
                 reduced(Ae0, Aa0, z.head(k), Se1, Sa1);
                 if (cholesky(Se1 - z(k) * Ie, Le) &&
                     cholesky(Sa1 - z(k) * Ia, La)) {
-                    const double f1 = -z(k) / mu - 2.0 * (Le.diagonal().array().log().sum() +
-                                                          La.diagonal().array().log().sum());
+                    const double f1 = -z(k) / mu - 2.0 * (log_diag_sum(Le) + log_diag_sum(La));
                     if (f1 <= f0 - 0.25 * alpha * dec2) {
                         accepted = true;
                         break;
