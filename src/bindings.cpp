@@ -217,42 +217,14 @@ Engine make_engine(In<double> P9, In<double> NZ, In<double> We,
     require(Ap.ndim() == 2 && Index(Ap.shape(0)) == k && Ap.shape(1) == 25, "Ap must be (k, 25)");
     require(A.ndim() == 3 && A.shape(0) == 23 && A.shape(1) == 15 && A.shape(2) == 15,
             "A must be (23, 15, 15)");
-    using RM = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-    auto map = [](const In<double>& x, Index r, Index cc) {
-        return Eigen::Map<const RM>(x.data(), r, cc);
-    };
-    c.P9 = map(P9, 23, 9);
-    c.NZ = map(NZ, 23, k);
-    c.We = map(We, 9, 8);
-    c.Wa = map(Wa, 6, 5);
-    c.Ap = map(Ap, k, 25);
-    {  // the pseudo-inverse is sparse (222 of 5175 entries); the rest is rounding noise
-        const double* P = Apinv.data();
-        const double top = *std::max_element(P, P + 23 * 225, [](double x, double y) {
-            return std::fabs(x) < std::fabs(y);
-        });
-        for (int i = 0; i < 23; ++i)
-            for (int j = 0; j < 225; ++j)
-                if (std::fabs(P[225 * i + j]) > 1e-12 * std::fabs(top))
-                    c.Apinv.push_back({i, j / 15, j % 15, P[225 * i + j]});
-    }
-    for (Index j = 0; j < k; ++j) {
-        c.Me.push_back(Eigen::Map<const Eigen::Matrix<double, 8, 8, Eigen::RowMajor>>(Me.data() + 64 * j));
-        c.Ma.push_back(Eigen::Map<const Eigen::Matrix<double, 5, 5, Eigen::RowMajor>>(Ma.data() + 25 * j));
-    }
-    std::vector<int> count(225, 0);
-    for (int i = 0; i < 23; ++i)
-        for (int p = 0; p < 15; ++p)
-            for (int q = 0; q < 15; ++q) {
-                const double a = A.data()[225 * i + 15 * p + q];
-                if (a != 0.0) {
-                    c.nonzeros.push_back({i, p, q, a});
-                    ++count[15 * p + q];
-                }
-            }
-    c.max_terms = *std::max_element(count.begin(), count.end());
-    c.b = Eigen::Map<const Eigen::Matrix<double, 23, 1>>(b.data());
-    c.feasible_norm2 = feasible_norm2;
+    require(We.ndim() == 2 && We.shape(0) == 9 && We.shape(1) == 8, "We must be (9, 8)");
+    require(Wa.ndim() == 2 && Wa.shape(0) == 6 && Wa.shape(1) == 5, "Wa must be (6, 5)");
+    require(Apinv.ndim() == 2 && Apinv.shape(0) == 23 && Apinv.shape(1) == 225,
+            "Apinv must be (23, 225)");
+    require(b.ndim() == 1 && b.shape(0) == 23, "b must be (23,)");
+    c = npoint::make_adjugate_constants(P9.data(), NZ.data(), static_cast<int>(k), We.data(),
+                                        Wa.data(), Me.data(), Ma.data(), Ap.data(), Apinv.data(),
+                                        A.data(), b.data(), feasible_norm2);
     return e;
 }
 

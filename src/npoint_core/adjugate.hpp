@@ -13,6 +13,7 @@
 
 #include "geometry.hpp"
 
+#include <algorithm>
 #include <vector>
 
 namespace npoint {
@@ -50,6 +51,49 @@ struct AdjugateConstants {
     double feasible_norm2 = 4.0;              // ‖x‖² on the feasible set
     int k() const { return static_cast<int>(NZ.cols()); }
 };
+
+// The constants from the row-major arrays npoint/core.py (engine) computes from the
+// formulation: P9 (23 × 9), NZ (23 × k), We (9 × 8), Wa (6 × 5), Me (k × 8 × 8), Ma (k × 5 × 5),
+// Ap (k × 25), Apinv (23 × 225), A (23 × 15 × 15), b (23).
+inline AdjugateConstants make_adjugate_constants(const double* P9, const double* NZ, int k,
+                                                 const double* We, const double* Wa,
+                                                 const double* Me, const double* Ma,
+                                                 const double* Ap, const double* Apinv,
+                                                 const double* A, const double* b,
+                                                 double feasible_norm2) {
+    using RM = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    AdjugateConstants c;
+    c.P9 = Eigen::Map<const RM>(P9, kM, 9);
+    c.NZ = Eigen::Map<const RM>(NZ, kM, k);
+    c.We = Eigen::Map<const RM>(We, 9, 8);
+    c.Wa = Eigen::Map<const RM>(Wa, 6, 5);
+    c.Ap = Eigen::Map<const RM>(Ap, k, 25);
+    // the pseudo-inverse is sparse (222 of 5175 entries); the rest is rounding noise
+    double top = 0.0;
+    for (int i = 0; i < kM * 225; ++i) top = std::max(top, std::fabs(Apinv[i]));
+    for (int i = 0; i < kM; ++i)
+        for (int j = 0; j < 225; ++j)
+            if (std::fabs(Apinv[225 * i + j]) > 1e-12 * top)
+                c.Apinv.push_back({i, j / 15, j % 15, Apinv[225 * i + j]});
+    for (int j = 0; j < k; ++j) {
+        c.Me.push_back(Eigen::Map<const Eigen::Matrix<double, 8, 8, Eigen::RowMajor>>(Me + 64 * j));
+        c.Ma.push_back(Eigen::Map<const Eigen::Matrix<double, 5, 5, Eigen::RowMajor>>(Ma + 25 * j));
+    }
+    int count[225] = {0};
+    for (int i = 0; i < kM; ++i)
+        for (int p = 0; p < kN; ++p)
+            for (int q = 0; q < kN; ++q) {
+                const double a = A[225 * i + 15 * p + q];
+                if (a != 0.0) {
+                    c.nonzeros.push_back({i, p, q, a});
+                    ++count[15 * p + q];
+                }
+            }
+    c.max_terms = *std::max_element(count, count + 225);
+    c.b = Eigen::Map<const Eigen::Matrix<double, kM, 1>>(b);
+    c.feasible_norm2 = feasible_norm2;
+    return c;
+}
 
 struct SearchOptions {
     std::vector<double> guess_fractions{0.5, 0.25, 0.75, 0.1, 0.9, 0.05};
