@@ -38,7 +38,7 @@ if(NOT Eigen3_FOUND)
     "`pip install cmeel-eigen`, or install the system package (apt-get install libeigen3-dev).")
 endif()
 
-nanobind_add_module(_core NB_STATIC src/bindings.cpp src/bindings_robust.cpp
+nanobind_add_module(_core NB_STATIC src/bindings.cpp src/bindings_kernels.cpp src/bindings_robust.cpp
   src/linalg.cpp)
 target_include_directories(_core PRIVATE src)
 target_link_libraries(_core PRIVATE Eigen3::Eigen)

@@ -9,6 +9,7 @@
 #include "npoint_core/common.hpp"
 
 #include <initializer_list>
+#include <utility>
 #include <string>
 
 namespace npoint::py {
@@ -50,6 +51,31 @@ inline Mat9 mat9(const InArray<double>& a, const char* name) {
 inline Vec3 vec3(const InArray<double>& a, const char* name) {
     require(a.ndim() == 1 && a.shape(0) == 3, std::string(name) + " must have shape (3,)");
     return Eigen::Map<const Vec3>(a.data());
+}
+
+// An (N, 3) array of bearings.
+inline const double* rows3(const InArray<double>& a, const char* name, Index& n) {
+    require(a.ndim() == 2 && a.shape(1) == 3, std::string(name) + " must have shape (N, 3)");
+    n = static_cast<Index>(a.shape(0));
+    return a.data();
+}
+
+// Two (N, 3) arrays of bearings with the same N.
+inline std::pair<const double*, const double*> rows3_pair(const InArray<double>& f1,
+                                                          const InArray<double>& f2, Index& n) {
+    Index n2 = 0;
+    const double* a = rows3(f1, "f1", n);
+    const double* b = rows3(f2, "f2", n2);
+    require(n == n2, "f1 and f2 must have the same number of rows");
+    return {a, b};
+}
+
+// Optional per-row weights: null for None, else a (n,) float64 array kept alive in `keep`.
+inline const double* optional_weights(const nb::object& w_obj, Index n, InArray<double>& keep) {
+    if (w_obj.is_none()) return nullptr;
+    keep = nb::cast<InArray<double>>(w_obj);
+    require(keep.ndim() == 1 && Index(keep.shape(0)) == n, "weights must have shape (N,)");
+    return keep.data();
 }
 
 }  // namespace npoint::py

@@ -13,8 +13,6 @@
 
 namespace npoint {
 
-constexpr int kMinPoints = 8;
-
 enum class Start : int { eight_point = 0, given = 1, second_eigenvector = 2 };
 
 struct SolveOptions {
@@ -24,17 +22,6 @@ struct SolveOptions {
     bool certify = true;
     Start start = Start::eight_point;
 };
-
-enum class InputError : int {
-    none = 0, f1_nonfinite = 1, f1_zero = 2, f2_nonfinite = 3, f2_zero = 4,
-    weight_nonfinite = 5, weight_negative = 6, too_few = 7, weight_range = 8,
-};
-
-// Positive weights must lie in [kMinWeight, kMaxWeight]: beyond, C, its squared entries and
-// the rounding bounds of the certificate under- or overflow (weights of 1e-310 gave a NaN pose,
-// 1e308 an overflow). Only the ratios of the weights matter for the pose.
-constexpr double kMinWeight = 1e-100;
-constexpr double kMaxWeight = 1e100;
 
 struct ProblemResult {
     InputError error = InputError::none;
@@ -66,25 +53,6 @@ inline double tolerance_abs_cap(const double* w, Index n) {
     double s = 0.0;
     for (double x : pos) s += std::min(x, med);
     return 1e-12 * s;
-}
-
-inline InputError check_weights(const double* w, Index n, Index& where) {
-    if (!w) {
-        where = n;
-        return n < kMinPoints ? InputError::too_few : InputError::none;
-    }
-    Index pos = 0;
-    for (Index i = 0; i < n; ++i) {
-        if (!std::isfinite(w[i])) { where = i; return InputError::weight_nonfinite; }
-        if (w[i] < 0.0) { where = i; return InputError::weight_negative; }
-        if (w[i] > 0.0 && (w[i] < kMinWeight || w[i] > kMaxWeight)) {
-            where = i;
-            return InputError::weight_range;
-        }
-        pos += w[i] > 0.0;
-    }
-    where = pos;
-    return pos < kMinPoints ? InputError::too_few : InputError::none;
 }
 
 struct Workspace {

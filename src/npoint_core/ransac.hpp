@@ -74,7 +74,7 @@ struct RansacResult {
 constexpr double kMinSampleSeparation = 1e-6;
 constexpr int kMaxSampleAttempts = 100;
 // A result is a success when at least this many rows support it: the smallest problem of
-// npoint's non-minimal solve (kMinPoints in pipeline.hpp) — a minimal sample alone always
+// npoint's non-minimal solve (kMinPoints in rows.hpp) — a minimal sample alone always
 // "supports" its own model.
 constexpr Index kMinConsensus = 8;
 

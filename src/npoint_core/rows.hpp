@@ -3,6 +3,7 @@
 
 #include "common.hpp"
 
+#include <cmath>
 #include <vector>
 
 namespace npoint {
@@ -72,6 +73,39 @@ inline BadRow unit_rows_view(const double* f, Index n, std::vector<double>& buf,
     buf.resize(3 * n);
     out = buf.data();
     return unit_rows(f, n, buf.data());
+}
+
+// Weights (Eq. (13)) and the size of a problem: what the core checks before solving.
+constexpr int kMinPoints = 8;
+
+enum class InputError : int {
+    none = 0, f1_nonfinite = 1, f1_zero = 2, f2_nonfinite = 3, f2_zero = 4,
+    weight_nonfinite = 5, weight_negative = 6, too_few = 7, weight_range = 8,
+};
+
+// Positive weights must lie in [kMinWeight, kMaxWeight]: beyond, C, its squared entries and
+// the rounding bounds of the certificate under- or overflow (weights of 1e-310 gave a NaN pose,
+// 1e308 an overflow). Only the ratios of the weights matter for the pose.
+constexpr double kMinWeight = 1e-100;
+constexpr double kMaxWeight = 1e100;
+
+inline InputError check_weights(const double* w, Index n, Index& where) {
+    if (!w) {
+        where = n;
+        return n < kMinPoints ? InputError::too_few : InputError::none;
+    }
+    Index pos = 0;
+    for (Index i = 0; i < n; ++i) {
+        if (!std::isfinite(w[i])) { where = i; return InputError::weight_nonfinite; }
+        if (w[i] < 0.0) { where = i; return InputError::weight_negative; }
+        if (w[i] > 0.0 && (w[i] < kMinWeight || w[i] > kMaxWeight)) {
+            where = i;
+            return InputError::weight_range;
+        }
+        pos += w[i] > 0.0;
+    }
+    where = pos;
+    return pos < kMinPoints ? InputError::too_few : InputError::none;
 }
 
 }  // namespace npoint
