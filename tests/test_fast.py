@@ -123,6 +123,22 @@ def test_solve_many_equals_a_loop_of_solve_on_mixed_sizes():
         assert r.cost == pytest.approx(e.cost, rel=1e-9, abs=1e-14 * sc.n)
 
 
+def test_single_problem_path_is_bit_identical_to_the_batch_path():
+    """npoint.solve (core.run_one → Engine.solve1) and solve_many (core.run → Engine.solve) run
+    the same C++ solve: the same pose, cost and certificate to the last bit, weighted or not."""
+    rng = np.random.default_rng(5)
+    scs = [npoint.make_scene(n, 0.5, seed=s, fov_deg=fov)
+           for s, (n, fov) in enumerate([(8, 360.0), (60, 60.0), (300, 90.0)])]
+    ws = [None, rng.uniform(0.1, 3.0, 60), None]
+    res = npoint.solve_many([s.f1 for s in scs], [s.f2 for s in scs], weights=ws)
+    for sc, w, r in zip(scs, ws, res, strict=True):
+        e = npoint.solve(sc.f1, sc.f2, weights=w)
+        assert np.array_equal(e.R, r.R) and np.array_equal(e.t, r.t) and e.cost == r.cost
+        assert e.certificate == r.certificate
+        assert (e.n_in_front, e.local_iterations, e.pure_rotation_statistic) == (
+            r.n_in_front, r.local_iterations, r.pure_rotation_statistic)
+
+
 def test_solve_many_weights_and_workers():
     scs = [npoint.make_scene(40, 1.0, seed=s) for s in range(6)]
     rng = np.random.default_rng(3)
