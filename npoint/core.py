@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import CoreUnavailableError
+from .problem import F64, as_real_array
 from .status import Reason
 
 try:
@@ -34,7 +35,6 @@ the core's order (``npoint._core.SCALARS``, src/npoint_core/pipeline.hpp).
 """
 COL: dict[str, int] = {name: i for i, name in enumerate(SCALARS)}
 """The column of each of :data:`SCALARS` (in ``BatchOutput.s`` and :func:`run_one`'s scalars)."""
-_COL = COL
 TOL_ABS_MAX_REL: float = float(_core.TOL_ABS_MAX_REL)
 """tol_abs (given or automatic) is at most TOL_ABS_MAX_REL·U, or U for an exact fit: a larger
 absolute tolerance would certify poses far from the optimum (docs/notes/rigour.md §5)."""
@@ -204,6 +204,10 @@ class CoreOptions:
         if not (np.isfinite(self.grad_tol) and self.grad_tol >= 0):
             raise ValueError(f"grad_tol must be a finite number >= 0, got {self.grad_tol!r}")
 
+    def __getstate__(self) -> dict:
+        # the cached core settings are a native object: rebuilt on first use, never pickled
+        return {k: v for k, v in self.__dict__.items() if k != "settings"}
+
     @functools.cached_property
     def settings(self) -> _core.Settings:
         """The settings as the core takes them (converted once per options, not per call)."""
@@ -316,7 +320,7 @@ class BatchOutput:
         -------
         (B,) ndarray
         """
-        return self.s[:, _COL[name]]
+        return self.s[:, COL[name]]
 
     def get(self, b: int, name: str) -> float:
         """The scalar ``name`` of problem ``b`` as a float.
@@ -332,7 +336,7 @@ class BatchOutput:
         -------
         float
         """
-        return float(self.s[b, _COL[name]])
+        return float(self.s[b, COL[name]])
 
     def row(self, b: int) -> dict[str, float]:
         """All scalars of problem b by name (one conversion).
@@ -400,12 +404,9 @@ def run(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, offsets: np.ndarra
 
 
 def _float64_rows(a: np.ndarray) -> np.ndarray:
-    if a.dtype is _F64 and a.flags.c_contiguous:
+    if a.dtype is F64 and a.flags.c_contiguous:
         return a
     return np.ascontiguousarray(a, dtype=np.float64)
-
-
-_F64 = np.dtype(np.float64)
 
 
 def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, *,
@@ -438,7 +439,8 @@ def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, *,
     """
     R0 = t0 = None
     if init is not None:
-        R0, t0 = _float64_rows(init[0]), _float64_rows(init[1])
+        R0, t0 = (np.ascontiguousarray(as_real_array(v, name))
+                  for v, name in zip(init, ("init R", "init t"), strict=True))
     return engine().solve1(_float64_rows(f1), _float64_rows(f2),
                            None if w is None else _float64_rows(w), R0, t0, options.settings,
                            certify, STARTS[start])
@@ -531,7 +533,7 @@ def raise_for_error(s: tuple[float, ...]) -> None:
         Naming the array, the row and what is wrong.
     """
     if s[_ERROR]:
-        raise ValueError(input_error(int(s[_ERROR]), int(s[_COL["error_row"]])))
+        raise ValueError(input_error(int(s[_ERROR]), int(s[COL["error_row"]])))
 
 
 def scale(out: BatchOutput, b: int) -> float:
@@ -571,7 +573,7 @@ def certificate_dict(out: BatchOutput, b: int) -> dict:
 
 (_ERROR, _SCALE_EXP, _CERTIFIED, _REASON, _LOWER, _UPPER, _COST, _GAP, _GAP_REL, _TOL_ABS,
  _TOL_REL, _ALLOWED, _FLOOR, _DELTA, _MIN_EIG, _STATIONARITY, _EPS_C, _EPS_Q, _RUMP_C, _SIGMA,
- _MANIFOLD, _SEARCH, _SEARCH_STEPS) = (_COL[k] for k in (
+ _MANIFOLD, _SEARCH, _SEARCH_STEPS) = (COL[k] for k in (
     "error", "scale_exp", "certified", "reason", "lower", "upper", "cost", "gap", "gap_rel",
     "tol_abs", "tol_rel", "allowed", "floor", "delta", "min_eig", "stationarity", "eps_C",
     "eps_Q", "rump_c", "sigma", "manifold", "search", "search_steps"))
@@ -632,7 +634,8 @@ class LocalResult:
     R, t : ndarray
         The refined pose.
     cost, initial_cost : float
-        eᵀCe at the end and at the start.
+        eᵀCe at the end and at the start, to the rounding of Newton's factor of C (~1e-16·tr C
+        absolute).
     iterations : int
         Newton iterations.
     gradient_norm : float

@@ -151,7 +151,8 @@ class Estimate:
     pure_rotation_statistic : float
         Mean sine of the parallax angle (:func:`npoint.geometry.pure_rotation_statistic`).
     cost_before_polish : float
-        The cost at the start (8-point pose, or the rounded SDP solution).
+        The cost at the start (8-point pose, or the rounded SDP solution); on the fast path
+        Newton's value, accurate to ~1e-16·tr C absolute (``cost`` is from the residuals).
     method : str
         ``"fast"`` or ``"sdp"``.
     path : Route

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-_F64 = np.dtype(np.float64)
+F64 = np.dtype(np.float64)
+"""The float64 dtype (compared by identity on the fast path of :func:`as_pair`)."""
 
 MIN_POINTS = 8
 """The fewest correspondences (with positive weight) a problem may have: the N-point
@@ -120,9 +121,10 @@ def as_pair(f1, f2, weights=None) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     ------
     TypeError, ValueError
     """
-    if not (type(f1) is np.ndarray and type(f2) is np.ndarray and f1.dtype is _F64
-            and f2.dtype is _F64 and f1.ndim == 2 and f1.shape[1] == 3
-            and f1.flags.c_contiguous and f2.flags.c_contiguous):  # else: the full checks
+    if not (type(f1) is np.ndarray and type(f2) is np.ndarray and f1.dtype is F64
+            and f2.dtype is F64 and f1.ndim == 2 and f1.shape[1] == 3 and f2.ndim == 2
+            and f2.shape[1] == 3 and f1.flags.c_contiguous
+            and f2.flags.c_contiguous):  # else: the full checks, naming what is wrong
         f1, f2 = as_rows(f1, "f1"), as_rows(f2, "f2")
     if f1.shape != f2.shape:
         raise ValueError(f"f1 and f2 must have the same shape, got {f1.shape} and {f2.shape}")

@@ -200,3 +200,11 @@ def test_K_is_checked_and_accepted_in_every_documented_form(tmp_path, capsys):
     assert "transposed" in capsys.readouterr().err
     assert main(["solve", str(f), "--K", "800,810,320,240"]) == 0
     assert "--K replaces the intrinsics stored in" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("shape", [(30, 4), (30, 3, 1), (90,), (3, 30)])
+def test_a_badly_shaped_f2_is_named(scene, shape):
+    """The fast path of as_pair (float64, C-contiguous f1) still names f2's own shape."""
+    f2 = np.zeros(shape)
+    with pytest.raises(ValueError, match=r"f2 must have shape \(N, 3\), got"):
+        npoint.solve(np.ascontiguousarray(scene.f1), f2)

@@ -114,18 +114,38 @@ def test_start_factor_matches_the_eigendecomposition(seed, fov, noise):
         assert min(np.abs(v0 - e).max(), np.abs(v0 + e).max()) < 1e-7
 
 
-def test_start_factor_falls_back_to_the_eigendecomposition_on_a_double_eigenvalue():
-    """Two equal smallest eigenvalues: inverse iteration does not settle, the eigenvectors
-    decide (offset 0, LᵀL = C, v0 in the two-dimensional eigenspace)."""
+@pytest.mark.parametrize("ratio", [0.7, 1.0])
+def test_start_factor_near_equal_smallest_eigenvalues(ratio):
+    """λ₀/λ₁ = 0.7: inverse iteration cannot settle in its 40 steps, the eigendecomposition
+    decides (offset 0, LᵀL = C, v0 its eigenvector). A double eigenvalue (1.0): whichever path,
+    v0 lies in the eigenspace and LᵀL = C + offset·I."""
     rng = np.random.default_rng(0)
     Q, _ = np.linalg.qr(rng.normal(size=(9, 9)))
-    d = np.array([1e-3, 1e-3, 0.05, 0.1, 0.1, 0.12, 0.15, 0.2, 0.27])
+    d = np.array([ratio * 1e-3, 1e-3, 0.05, 0.1, 0.1, 0.12, 0.15, 0.2, 0.27])
     C = (Q * d) @ Q.T
     C = 0.5 * (C + C.T)
     L, offset, v0 = _core.start_factor(C)
-    assert offset == 0.0
-    assert np.abs(L.T @ L - C).max() <= 1e-14
-    assert np.linalg.norm(Q[:, :2].T @ v0) == pytest.approx(1.0, abs=1e-10)
+    assert np.abs(L.T @ L - C - offset * np.eye(9)).max() <= 1e-14
+    if ratio < 1.0:
+        assert offset == 0.0
+        assert min(np.abs(v0 - Q[:, 0]).max(), np.abs(v0 + Q[:, 0]).max()) < 1e-10
+    else:
+        assert np.linalg.norm(Q[:, :2].T @ v0) == pytest.approx(1.0, abs=1e-10)
+
+
+def test_newton_reports_the_costs_of_C_not_of_its_shifted_factor():
+    """refine works on LᵀL = C + εI; the costs it reports are eᵀCe (to ~1e-16·tr C), also from a
+    start that is not a rotation, and `derivatives`' f agrees with it."""
+    sc, p = _scene(4, noise=2.0)
+    C = p.C_scaled
+    R0, t0 = 1.3 * sc.R, sc.t
+    got = core.refine(C, R0, t0)
+    e0 = (skew(t0 / np.linalg.norm(t0)) @ R0).ravel()
+    assert got.initial_cost == pytest.approx(e0 @ C @ e0, abs=1e-15 * np.trace(C))
+    e1 = (skew(got.t) @ got.R).ravel()
+    assert got.cost == pytest.approx(e1 @ C @ e1, abs=1e-15 * np.trace(C))
+    f0, *_ = _core.derivatives(C, got.R, got.t)
+    assert f0 == pytest.approx(got.cost, abs=1e-15 * np.trace(C))
 
 
 def test_one_ulp_roundings_are_nextafter():

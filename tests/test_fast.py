@@ -139,6 +139,53 @@ def test_single_problem_path_is_bit_identical_to_the_batch_path():
             r.n_in_front, r.local_iterations, r.pure_rotation_statistic)
 
 
+def test_run_one_agrees_with_the_batch_core_and_takes_every_start():
+    """core.run_one (Engine.solve1) against core.run (Engine.solve) for one problem: the same
+    scalars, pose and multipliers; a given start, the second-eigenvector start and
+    certify=False go through; bad rows come back as the same error code and message."""
+    from npoint import core
+
+    sc = npoint.make_scene(50, 0.5, seed=3, fov_deg=60.0)
+    f1, f2 = np.ascontiguousarray(sc.f1), np.ascontiguousarray(sc.f2)
+    for kw, init in (({}, None), ({"start": "second-eigenvector"}, None),
+                     ({"certify": False}, None), ({}, (sc.R, sc.t))):
+        R, t, E, lam, s = core.run_one(f1, f2, None, init=init, **kw)
+        batch_init = None if init is None else (sc.R[None], sc.t[None], np.array([True]))
+        out = core.run(f1, f2, None, np.array([0, 50]), init=batch_init, **kw)
+        assert s == tuple(out.s[0].tolist())
+        assert np.array_equal(R, out.R[0]) and np.array_equal(t, out.t[0])
+        assert np.array_equal(E, out.E[0])
+        assert list(lam) == (out.lam[0] * core.scale(out, 0)).tolist()
+        if kw.get("certify", True):
+            assert core.certificate_from(s, list(lam)) == core.certificate_dict(out, 0)
+    bad = f1.copy()
+    bad[7] = np.nan
+    *_, s = core.run_one(bad, f2, None)
+    with pytest.raises(ValueError, match="f1 row 7 contains NaN or inf"):
+        core.raise_for_error(s)
+    with pytest.raises(TypeError, match="init t must be a real numeric array"):
+        core.run_one(f1, f2, None, init=(sc.R, None))
+    with pytest.raises(TypeError, match="init R must be a real numeric array"):
+        core.run_one(f1, f2, None, init=(sc.R * 1j, sc.t))
+
+
+def test_core_options_stay_picklable_after_use():
+    """The native settings a CoreOptions caches are rebuilt after unpickling, never pickled."""
+    import copy
+    import pickle
+
+    from npoint import core
+
+    sc = npoint.make_scene(30, 0.5, seed=0)
+    opts = core.CoreOptions(max_iter=50, max_newton=60)
+    first = npoint.solve(sc.f1, sc.f2, options=opts)
+    for clone in (pickle.loads(pickle.dumps(opts)), copy.deepcopy(opts),
+                  pickle.loads(pickle.dumps(core.DEFAULT))):
+        assert clone == opts or clone == core.DEFAULT
+    again = npoint.solve(sc.f1, sc.f2, options=pickle.loads(pickle.dumps(opts)))
+    assert again.certificate == first.certificate and again.certified
+
+
 def test_solve_many_weights_and_workers():
     scs = [npoint.make_scene(40, 1.0, seed=s) for s in range(6)]
     rng = np.random.default_rng(3)

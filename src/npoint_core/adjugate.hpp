@@ -103,7 +103,7 @@ struct SearchOptions {
 enum class Search : int { closed_form = 0, barrier = 1, not_found = 2 };
 
 struct Multipliers {
-    Vec23 lam;                // original frame, units of the scaled C
+    Vec23 lam = Vec23::Zero();  // original frame, units of the scaled C (0 when not computed)
     double margin = 0.0;      // smallest eigenvalue of Q̃ on the complement of the null vectors
     double min_eig = 0.0;     // estimate of the smallest eigenvalue of Q̃: min(margin, 0)
     double stationarity = 0.0;
@@ -236,7 +236,8 @@ class AdjugateSearch {
   private:
     const AdjugateConstants& c_;
 
-    // Σ log Lₐₐ (= ½ log det of L Lᵀ) with one logarithm when the product stays normal.
+    // Σ log Lₐₐ (= ½ log det of L Lᵀ) with one logarithm when the product is normal (a line
+    // search value only: the rounding of the product does not matter).
     template <class M>
     static double log_diag_sum(const M& L) {
         const double p = L.diagonal().prod();

@@ -86,8 +86,8 @@ V cholesky_solve(const M& L, const V& b) {
     return x;
 }
 
-// L⁻¹ for lower-triangular L with a non-zero diagonal (forward substitution on I); the
-// barrier search whitens with it as L⁻¹ S L⁻ᵀ (a search step only, never part of a bound).
+// L⁻¹ for lower-triangular L with a non-zero diagonal (forward substitution on I): inverse
+// iterations and the barrier's S⁻¹ = L⁻ᵀL⁻¹ (search steps only, never part of a bound).
 template <class M>
 M lower_inverse(const M& L) {
     const int n = static_cast<int>(L.rows());
@@ -104,10 +104,10 @@ M lower_inverse(const M& L) {
     return X;
 }
 
-// An estimate from above of λ_min(S) for a symmetric S that passes the Cholesky test: the
-// Rayleigh quotient after `iters` steps of inverse iteration from a fixed generic start
-// (error ∝ (λ₁/λ₂)^(2·iters)). False, and no estimate, when the factorisation fails. It only
-// aims the closed-form multiplier guess (adjugate.hpp); no bound is ever taken from it.
+// An estimate from above (up to rounding) of λ_min(S) for a symmetric S that passes the
+// Cholesky test: the Rayleigh quotient after `iters` steps of inverse iteration from a fixed
+// generic start (error ∝ (λ₁/λ₂)^(2·iters)). False, and no estimate, when the factorisation
+// fails. It only steers the multiplier search (adjugate.hpp); no bound is ever taken from it.
 template <class M>
 bool min_eig_estimate_pd(const M& S, double& lmin, int iters = 4) {
     M L;

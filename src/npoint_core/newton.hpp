@@ -34,8 +34,9 @@ inline Mat9 factor(const Eig9& eig) {
 // ε = 2⁻⁴³ tr C (it exists for the rank-8 C of exact data; on the essential manifold
 // ‖e‖² = 2, so ε adds the constant 2ε to the cost: same minimiser, same steps), and the
 // eigenvector of C's smallest eigenvalue by inverse iteration with G (C + εI has C's
-// eigenvectors). When the iteration does not settle — the two smallest eigenvalues nearly
-// equal — or G does not exist, the eigendecomposition gives both (offset 0).
+// eigenvectors). When the iteration has not settled within `max_iter` steps — the ratio of the
+// two smallest eigenvalues above ~0.45 — or G does not exist, the eigendecomposition gives both
+// (offset 0).
 struct StartFactor {
     Mat9 L;              // LᵀL = C + offset·I
     double offset = 0.0;
@@ -125,14 +126,16 @@ inline void derivatives(const Mat9& L, const Mat3& R, const Vec3& t, const Vec3&
 // tangent plane at t. Never returns a higher cost. `L` is the factor of C (scaled so that
 // tr C ≈ 1 for grad_tol to be meaningful). Near the minimiser f is flat to rounding; a small
 // undamped step is accepted when it does not raise f beyond that noise (64·2⁻⁵² relative).
-// `offset`: LᵀL = C + offset·I (start_factor); the costs reported are those of C.
+// `offset`: LᵀL = C + offset·I (start_factor); the costs reported are those of C, to the
+// rounding of the factor (~1e-16·tr C absolute: a noise-free start reports ~1e-16, not ~1e-30;
+// the certificate's cost comes from the residuals, verdict.hpp).
 inline NewtonResult refine(const Mat9& L, Mat3 R, Vec3 t, const NewtonOptions& opt,
                            double offset = 0.0) {
     constexpr double eps = 2.0 * kU;
     t /= t.norm();
     const Mat9 C = L.transpose() * L;
     double f = cost_L(L, R, t);
-    const double f0 = f;
+    const double f0 = f - offset * vec_rm(skew(t) * R).squaredNorm();  // eᵀCe at the start
     const double scale = std::max(C.trace(), 1e-300);
     double mu = 0.0, g_norm = std::numeric_limits<double>::infinity();
     int it = 0;
@@ -191,9 +194,8 @@ inline NewtonResult refine(const Mat9& L, Mat3 R, Vec3 t, const NewtonOptions& o
     }
     const Svd3 svd = svd3(R);
     R = svd.U * svd.V.transpose();
-    const double off = 2.0 * offset;  // ε‖e‖², ‖e‖² = 2
-    NewtonResult out{R, t, std::max(cost_L(L, R, t) - off, 0.0), std::max(f0 - off, 0.0), it,
-                     g_norm, converged};
+    const double f1 = cost_L(L, R, t) - offset * vec_rm(skew(t) * R).squaredNorm();
+    NewtonResult out{R, t, std::max(f1, 0.0), std::max(f0, 0.0), it, g_norm, converged};
     return out;
 }
 
