@@ -101,24 +101,32 @@ inline void derivatives(const Mat9& L, const Mat3& R, const Vec3& t, const Vec3&
     const Mat3 TR = skew(t) * R;
     const Mat3 Bx1 = skew(b1) * R, Bx2 = skew(b2) * R;
     Mat95 J;
-    Vec9 T[5][5];
     for (int a = 0; a < 3; ++a) J.col(a) = vec_rm(TR * detail::generator(a));
     J.col(3) = vec_rm(Bx1);
     J.col(4) = vec_rm(Bx2);
-    for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) T[a][b] = vec_rm(TR * sym[3 * a + b]);
-        T[3][a] = T[a][3] = vec_rm(Bx1 * detail::generator(a));
-        T[4][a] = T[a][4] = vec_rm(Bx2 * detail::generator(a));
-    }
-    T[3][3] = T[4][4] = -vec_rm(TR);
-    T[3][4] = T[4][3] = Vec9::Zero();
-    const Vec9 r = L * vec_rm(TR);
+    const Vec9 e = vec_rm(TR);
+    const Vec9 r = L * e;
     const Eigen::Matrix<double, 9, 5> LJ = L * J;
     const Vec9 Ce = L.transpose() * r;
     g = 2.0 * LJ.transpose() * r;
     H = 2.0 * LJ.transpose() * LJ;
-    for (int a = 0; a < 5; ++a)
-        for (int b = 0; b < 5; ++b) H(a, b) += 2.0 * T[a][b].dot(Ce);
+    // + 2 T_ab·Ce with T_ab = vec(X·S) (X = TR, Bx1, Bx2; S = sym_ab or a generator):
+    // vec(X·S)·vec(M) = ⟨S, XᵀM⟩ for M = mat(Ce), so three 3×3 products serve all 25 terms;
+    // T_33 = T_44 = −e, T_34 = 0
+    const Mat3 M = unvec_rm(Ce);
+    const Mat3 G0 = TR.transpose() * M, G1 = Bx1.transpose() * M, G2 = Bx2.transpose() * M;
+    for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) H(a, b) += 2.0 * sym[3 * a + b].cwiseProduct(G0).sum();
+        const double h3 = 2.0 * detail::generator(a).cwiseProduct(G1).sum();
+        const double h4 = 2.0 * detail::generator(a).cwiseProduct(G2).sum();
+        H(3, a) += h3;
+        H(a, 3) += h3;
+        H(4, a) += h4;
+        H(a, 4) += h4;
+    }
+    const double eCe = e.dot(Ce);
+    H(3, 3) -= 2.0 * eCe;
+    H(4, 4) -= 2.0 * eCe;
 }
 
 // Damped Newton (Levenberg–Marquardt safeguarding of the exact Hessian of the pulled-back
@@ -133,10 +141,9 @@ inline NewtonResult refine(const Mat9& L, Mat3 R, Vec3 t, const NewtonOptions& o
                            double offset = 0.0) {
     constexpr double eps = 2.0 * kU;
     t /= t.norm();
-    const Mat9 C = L.transpose() * L;
     double f = cost_L(L, R, t);
     const double f0 = f - offset * vec_rm(skew(t) * R).squaredNorm();  // eᵀCe at the start
-    const double scale = std::max(C.trace(), 1e-300);
+    const double scale = std::max(L.squaredNorm(), 1e-300);  // tr(LᵀL)
     double mu = 0.0, g_norm = std::numeric_limits<double>::infinity();
     int it = 0;
     bool converged = false;
