@@ -30,14 +30,14 @@ $(BIN)/python:
 $(MANIFEST): FORCE | $(BIN)/python
 	@echo "$(PY_FILES)" | cmp -s - $@ || echo "$(PY_FILES)" > $@
 
-# --no-compile: no byte-compilation of every installed module (sympy, scipy, cvxpy: ~8 s of a
-# fresh `make demo`); Python compiles what it imports, once.
 $(STAMP): pyproject.toml $(CXX_SOURCES) $(MANIFEST) | compiler $(BIN)/python
-	$(BIN)/python -m pip install --quiet --no-compile $(BUILD_REQUIRES) "cmake>=3.18" ninja
-	$(BIN)/python -m pip install --quiet --no-compile --no-build-isolation -e ".[$(EXTRAS)]"
+	$(BIN)/python -m pip install --quiet $(BUILD_REQUIRES) "cmake>=3.18" ninja
+	$(BIN)/python -m pip install --quiet --no-build-isolation -e ".[$(EXTRAS)]"
 	touch $@
 
-# `make demo` needs only the base package: without a full install it installs no extras.
+# `make demo` needs only the base package: without a full install it installs no extras, and
+# with --no-compile (no byte-compilation of every installed module — sympy, scipy, cvxpy: ~8 s
+# of a fresh `make demo`; Python compiles what it imports, once).
 CORE_STAMP := $(VENV)/.installed-core
 $(CORE_STAMP): pyproject.toml $(CXX_SOURCES) $(MANIFEST) | compiler $(BIN)/python
 	$(BIN)/python -m pip install --quiet --no-compile $(BUILD_REQUIRES) "cmake>=3.18" ninja
