@@ -65,8 +65,8 @@ def residual_max(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, R: np.nda
     -------
     float
     """
-    E = np.cross(np.eye(3), np.asarray(t, float)) @ np.asarray(R, float)
-    r = np.abs(np.einsum("ij,ij->i", f1, f2 @ E.T))
+    E = np.cross(np.eye(3), np.asarray(t, float)) @ np.asarray(R, float)  # [t]× R
+    r = np.abs(_core.residuals(_float64_rows(f1), _float64_rows(f2), np.ascontiguousarray(E)))
     if w is not None:
         r = r[np.asarray(w) > 0]
     return float(r.max()) if len(r) else 0.0
@@ -337,21 +337,6 @@ class BatchOutput:
         float
         """
         return float(self.s[b, COL[name]])
-
-    def row(self, b: int) -> dict[str, float]:
-        """All scalars of problem b by name (one conversion).
-
-        Parameters
-        ----------
-        b : int
-            The problem.
-
-        Returns
-        -------
-        dict
-            ``{name: value}`` over :data:`SCALARS`.
-        """
-        return dict(zip(SCALARS, self.s[b].tolist(), strict=True))
 
 
 def run(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, offsets: np.ndarray, *,

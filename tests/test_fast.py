@@ -179,9 +179,9 @@ def test_core_options_stay_picklable_after_use():
     sc = npoint.make_scene(30, 0.5, seed=0)
     opts = core.CoreOptions(max_iter=50, max_newton=60)
     first = npoint.solve(sc.f1, sc.f2, options=opts)
-    for clone in (pickle.loads(pickle.dumps(opts)), copy.deepcopy(opts),
-                  pickle.loads(pickle.dumps(core.DEFAULT))):
-        assert clone == opts or clone == core.DEFAULT
+    for clone, original in ((pickle.loads(pickle.dumps(opts)), opts), (copy.deepcopy(opts), opts),
+                            (pickle.loads(pickle.dumps(core.DEFAULT)), core.DEFAULT)):
+        assert clone == original
     again = npoint.solve(sc.f1, sc.f2, options=pickle.loads(pickle.dumps(opts)))
     assert again.certificate == first.certificate and again.certified
 

@@ -489,10 +489,10 @@ def _proposal(form, prob, R, t, est, lam, tol_rel, tol_abs):
         lam = np.asarray(lam, dtype=float)
         if lam.shape != (form.m,) or not np.all(np.isfinite(lam)):
             raise ValueError(f"lam must be {form.m} finite numbers for formulation {form.name}")
-    out = core.run(prob.f1, prob.f2, prob.weights, np.array([0, prob.n]),
-                   init=(R[None], t[None], np.array([True])),
-                   options=core.CoreOptions(max_iter=0, tol_rel=tol_rel, tol_abs=tol_abs))
-    cc = core.certificate_dict(out, 0)
+    *_, lam_core, s = core.run_one(
+        prob.f1, prob.f2, prob.weights, init=(R, t),
+        options=core.CoreOptions(max_iter=0, tol_rel=tol_rel, tol_abs=tol_abs))
+    cc = core.certificate_from(s, list(lam_core))
     auto_abs = cc["tol_abs"]
     if lam is not None:
         return lam, None, auto_abs, "given"
