@@ -16,7 +16,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
+# NumPy's headers: output arrays are made with its C API (src/bindings_common.hpp). Built
+# against NumPy >= 2 (a build requirement), the extension runs with NumPy 1.x and 2.x.
+find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
 
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
@@ -41,7 +43,7 @@ endif()
 nanobind_add_module(_core NB_STATIC src/bindings.cpp src/bindings_kernels.cpp src/bindings_robust.cpp
   src/linalg.cpp)
 target_include_directories(_core PRIVATE src)
-target_link_libraries(_core PRIVATE Eigen3::Eigen)
+target_link_libraries(_core PRIVATE Eigen3::Eigen Python::NumPy)
 target_compile_features(_core PRIVATE cxx_std_17)
 # The error analysis of the verdict (docs/notes/rigour.md) assumes IEEE-754 binary64 with
 # rounding to nearest and no reassociation: no fast-math, no contraction into FMA (which would

@@ -1,7 +1,9 @@
 """The certified fast path against its peers, in one run (issue 13's targets). Not a test.
 
-Per call — same instances for every route, the routes interleaved on each instance (the order
-rotates), the process pinned to one core and BLAS/OpenMP single-threaded so no route is
+Per call — same instances for every route, the routes interleaved on each instance in a
+random order (seeded; a fixed or rotating order would have every route always follow the
+same one, and the route that follows npoint's own SDP route finds npoint's code in the
+caches), the process pinned to one core and BLAS/OpenMP single-threaded so no route is
 helped or hurt by the other core: the paper's scene (§7.2.1), 0.5 px, N = 100 at 360° and 60°,
 N = 1000 at 360°. Routes: ``npoint.solve`` (default: local solve + rigorous certificate),
 PoseLib 2.0.5's linear 8-point (``relpose_8pt``: no refinement, no certificate), the paper's
@@ -9,7 +11,10 @@ own C++ (npt-pose, SDPA; when ``--npt-pose DIR`` holds the ctypes shim ``nptpose
 docs/notes/speed.md says), nonmin-pose (``pip install -e .[peers]``) and, with ``--sdp``,
 npoint's SDP routes. Reported: median and p90 per call, the fraction certified (npoint: its
 rigorous certificate; nonmin-pose: its own rank test; PoseLib and npt-pose: none), the median
-rotation error against the ground truth, and the ratio to PoseLib's 8-point.
+rotation error against the ground truth, and the ratio to PoseLib's 8-point. npoint.solve's
+clock covers the call and reading ``est.R``, ``est.t``, ``est.certified``; the certificate's
+dict is built on its first read, timed separately right after (row "first read of
+est.certificate").
 
 Then, unpinned: ``solve_many`` throughput for B = 10 000 (N = 100) with 1 and 2 threads; and
 cold start in fresh processes: ``import npoint``, the first solve, and the whole
@@ -39,10 +44,12 @@ import numpy as np  # noqa: E402
 import npoint  # noqa: E402
 
 CELLS = ((100, 360.0), (100, 60.0), (1000, 360.0))
+NPOINT = "npoint.solve (certified)"
+FIRST_READ = "first read of est.certificate (after npoint.solve)"
 
 
 def _routes(args) -> dict:
-    routes = {"npoint.solve (certified)": lambda f1, f2: _np(npoint.solve(f1, f2))}
+    routes = {NPOINT: lambda f1, f2: _fast(npoint.solve(f1, f2))}
     try:
         import poselib
 
@@ -69,12 +76,16 @@ def _routes(args) -> dict:
     except ImportError:
         print("nonmin-pose not installed: skipped (pip install -e .[peers])")
     if args.sdp:
-        routes["npoint sdp zhao/clarabel"] = lambda f1, f2: _np(npoint.solve(f1, f2, method="sdp"))
+        routes["npoint sdp zhao/clarabel"] = lambda f1, f2: _sdp(npoint.solve(f1, f2, method="sdp"))
     return routes
 
 
-def _np(est):
-    return est.R, est.t, est.certified if est.certificate else est.rank_test.passed
+def _fast(est):
+    return est.R, est.t, est.certified, est  # the estimate: its certificate is read afterwards
+
+
+def _sdp(est):
+    return est.R, est.t, est.rank_test.passed
 
 
 def _peer(sol):
@@ -86,6 +97,7 @@ def bench_routes(args) -> list[dict]:
         os.sched_setaffinity(0, {min(1, os.cpu_count() - 1)})
     routes = _routes(args)
     names = list(routes)
+    rng = np.random.default_rng(0)
     rows = []
     for n, fov in CELLS:
         scenes = [npoint.make_scene(n, 0.5, seed=s, fov_deg=fov) for s in range(args.trials)]
@@ -95,12 +107,17 @@ def bench_routes(args) -> list[dict]:
         T = {k: [] for k in names}
         cert = {k: [] for k in names}
         err = {k: [] for k in names}
-        for i, (f1, f2, sc) in enumerate(scenes):
-            k0 = i % len(names)
-            for name in names[k0:] + names[:k0]:
+        first_read = []
+        for f1, f2, sc in scenes:
+            for j in rng.permutation(len(names)):
+                name = names[j]
                 t0 = time.perf_counter()
-                R, t, ok = routes[name](f1, f2)
+                R, t, ok, *est = routes[name](f1, f2)
                 T[name].append(time.perf_counter() - t0)
+                if est:
+                    t0 = time.perf_counter()
+                    est[0].certificate
+                    first_read.append(time.perf_counter() - t0)
                 cert[name].append(ok)
                 err[name].append(180.0 if R is None else npoint.rotation_error_deg(sc.R, R))
         base = np.median(T["PoseLib relpose_8pt"]) if "PoseLib relpose_8pt" in T else np.nan
@@ -112,6 +129,11 @@ def bench_routes(args) -> list[dict]:
                          "certified_fraction": float(np.mean(c)) if c else None,
                          "median_rot_err_deg": float(np.median(err[name])),
                          "ratio_to_poselib_8pt": float(np.median(T[name]) / base)})
+        rows.append({"n": n, "fov": fov, "route": FIRST_READ, "trials": args.trials,
+                     "median_ms": 1e3 * float(np.median(first_read)),
+                     "p90_ms": 1e3 * float(np.percentile(first_read, 90)),
+                     "certified_fraction": None, "median_rot_err_deg": float("nan"),
+                     "ratio_to_poselib_8pt": float(np.median(first_read) / base)})
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, set(range(os.cpu_count())))
     return rows
@@ -205,8 +227,9 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         c = "–" if r["certified_fraction"] is None else f"{r['certified_fraction']:.1%}"
+        e = "–" if np.isnan(r["median_rot_err_deg"]) else f"{r['median_rot_err_deg']:.4f}"
         print(f"| {r['n']} | {r['fov']:.0f}° | {r['route']} | {r['median_ms']:.4f} | "
-              f"{r['p90_ms']:.4f} | {c} | {r['median_rot_err_deg']:.4f} | "
+              f"{r['p90_ms']:.4f} | {c} | {e} | "
               f"{r['ratio_to_poselib_8pt']:.2f} |")
     batch = bench_batch(args.batch)
     print("\n| B | threads | problems/s | certified |\n|---|---|---|---|")

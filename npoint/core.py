@@ -397,7 +397,7 @@ def _float64_rows(a: np.ndarray) -> np.ndarray:
 def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, *,
             init: tuple[np.ndarray, np.ndarray] | None = None, options: CoreOptions = DEFAULT,
             certify: bool = True, start: str = "eight-point"
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, ...], tuple[float, ...]]:
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[float, ...]]:
     """One problem through the core: the lean path of :func:`npoint.solve` (no batch arrays).
 
     Parameters
@@ -418,8 +418,8 @@ def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, *,
     Returns
     -------
     (R, t, E, lam, s)
-        The cheirality-consistent pose, ``E = [t]× R``, the multipliers in the units of Eq. (7)
-        (original frame) and the scalars :data:`SCALARS` (a tuple indexed like a row of
+        The cheirality-consistent pose, ``E = [t]× R``, the multipliers (a (23,) array) in the
+        units of Eq. (7) (original frame) and the scalars :data:`SCALARS` (a tuple indexed like a row of
         ``BatchOutput.s``; ``s[0]`` is the input-error code, :func:`raise_for_error`).
     """
     R0 = t0 = None
@@ -608,6 +608,41 @@ def certificate_from(s, lam: list[float]) -> dict:
         "multiplier_search": SEARCH_NAMES[int(s[_SEARCH])],
         "search_newton_steps": int(s[_SEARCH_STEPS]),
     }
+
+
+class PendingCertificate:
+    """The verdict and multipliers of one problem as the core returned them, turned into the
+    certificate dict (:func:`certificate_from`) when ``Estimate.certificate`` is first read.
+
+    The proof is complete when the core returns (the verdict is computed there); only its
+    Python rendering is deferred, so that a caller who reads ``est.certified``, ``est.R`` and
+    ``est.t`` does not pay for a 21-entry dict per solve (docs/notes/speed.md).
+
+    Parameters
+    ----------
+    s : tuple of float
+        The scalars :data:`SCALARS` (those of :func:`run_one`).
+    lam : (23,) ndarray
+        The multipliers in the units of Eq. (7).
+    """
+
+    __slots__ = ("s", "lam")
+
+    def __init__(self, s: tuple[float, ...], lam: np.ndarray):
+        self.s = s
+        self.lam = lam
+
+    @property
+    def certified(self) -> bool:
+        """The verdict (``certificate["certified"]``), read without building the dict."""
+        return self.s[_CERTIFIED] > 0
+
+    def build(self) -> dict:
+        """The certificate dict (:func:`certificate_from`)."""
+        return certificate_from(self.s, self.lam.tolist())
+
+    def __reduce__(self):
+        return PendingCertificate, (self.s, self.lam)
 
 
 @dataclass(frozen=True)

@@ -120,6 +120,27 @@ class RankTest:
     name: str = "Theorem 2 rank diagnostic (not a proof)"
 
 
+class _CertificateField:
+    """The ``certificate`` field of :class:`Estimate`: a dict, None, or a pending certificate
+    (:class:`npoint.core.PendingCertificate`: ``certified`` and ``build()``) that becomes its
+    dict on first read and stays that dict (a data descriptor; dataclasses call ``__get__``
+    with no instance for the field's default, None)."""
+
+    def __set_name__(self, owner, name):
+        self.slot = "_" + name
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return None
+        v = obj.__dict__[self.slot]
+        if v is not None and type(v) is not dict:
+            v = obj.__dict__[self.slot] = v.build()
+        return v
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.slot] = value
+
+
 @dataclass
 class Estimate:
     """A relative pose and how it was obtained (the result of :func:`npoint.solve`).
@@ -200,7 +221,7 @@ class Estimate:
     backend: str = "none"
     polished: bool = True
     local_iterations: int = 0
-    certificate: dict | None = None
+    certificate: dict | None = _CertificateField()
     sdp_value: float | None = None
     dual_value: float | None = None
     singular_values_Xe: np.ndarray | None = None
@@ -215,7 +236,10 @@ class Estimate:
     def certified(self) -> bool:
         """True when the core's rigorous certificate proved this pose optimal within its
         stated tolerance (``certificate["tol_rel"]``, ``certificate["tol_abs"]``)."""
-        return bool(self.certificate and self.certificate.get("certified"))
+        c = self.__dict__["_certificate"]
+        if c is None or type(c) is dict:
+            return bool(c and c.get("certified"))
+        return c.certified  # a pending certificate: its verdict, without building the dict
 
     @property
     def warnings(self) -> list[str]:

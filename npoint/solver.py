@@ -45,6 +45,17 @@ METHODS = ("fast", "sdp")
 """
 
 
+def _core_options(options, tol_rel, tol_abs) -> core.CoreOptions:
+    """``options`` (default :data:`npoint.core.DEFAULT`) with the certificate tolerances."""
+    if options is None and tol_abs is None and tol_rel is TOL_REL:
+        return core.DEFAULT  # the defaults
+    core.check_tolerances(tol_rel, tol_abs)
+    base = options if options is not None else core.DEFAULT
+    if not isinstance(base, core.CoreOptions):
+        raise TypeError("options must be a npoint.core.CoreOptions")
+    return base.with_tolerances(tol_rel, tol_abs)
+
+
 def _check_options(polish, rank_threshold, pure_rotation_threshold, method, certify):
     if (polish is True and certify is None and method == "fast"
             and rank_threshold is RANK_THRESHOLD
@@ -170,11 +181,7 @@ def solve(
     """
     t_start = time.perf_counter()
     _check_options(polish, rank_threshold, pure_rotation_threshold, method, certify)
-    core.check_tolerances(tol_rel, tol_abs)
-    base = options if options is not None else core.DEFAULT
-    if not isinstance(base, core.CoreOptions):
-        raise TypeError("options must be a npoint.core.CoreOptions")
-    opts = base.with_tolerances(tol_rel, tol_abs)
+    opts = _core_options(options, tol_rel, tol_abs)
     f1, f2, w = as_pair(f1, f2, weights)
     if method == "sdp":
         if init is not None:
@@ -186,14 +193,16 @@ def solve(
     if not polish:
         raise ValueError("polish=False applies to method='sdp' only (the fast path is a "
                          "local solve)")
-    form = formulations.get(formulation or "adjugate")
+    if formulation is not None:
+        formulations.get(formulation)  # a bad name is an error before any solve
     start = None if init is None else check_init(init)
     est = _run_core(f1, f2, w, start, certify is not False, opts, pure_rotation_threshold,
                     Route.FAST, t_start)
-    if certify is False or est.certificate["certified"]:
+    if certify is False or est.certified:
         return est
-    return _escalate(f1, f2, w, est, form, backend, rank_threshold, pure_rotation_threshold,
-                     solver_options or {}, opts, t_start)
+    return _escalate(f1, f2, w, est, formulations.get(formulation or "adjugate"), backend,
+                     rank_threshold, pure_rotation_threshold, solver_options or {}, opts,
+                     t_start)
 
 
 def check_init(init) -> tuple[np.ndarray, np.ndarray]:
@@ -236,7 +245,7 @@ def _run_core(f1, f2, w, start, certify, opts, prt, path, t_start, *, mode="eigh
     R, t, E, lam, s = core.run_one(f1, f2, w, init=start, options=opts, certify=certify,
                                    start=mode)
     core.raise_for_error(s)
-    cert = core.certificate_from(s, list(lam)) if certify else None
+    cert = core.PendingCertificate(s, lam) if certify else None
     timings = {"total": time.perf_counter() - t_start}
     return estimate_from_scalars(R, t, E, s, len(f1), cert, prt, timings, path, **extra)
 
@@ -246,8 +255,8 @@ _COST, _IN_FRONT, _PURE, _INITIAL_COST, _ITERATIONS = (core.COL[k] for k in (
 
 
 def estimate_from_scalars(R: np.ndarray, t: np.ndarray, E: np.ndarray, s, n: int,
-                          cert: dict | None, prt: float, timings: dict, path: str,
-                          **extra) -> Estimate:
+                          cert: dict | core.PendingCertificate | None, prt: float,
+                          timings: dict, path: str, **extra) -> Estimate:
     """The :class:`Estimate` of one problem from the core's pose and scalars.
 
     Parameters
@@ -258,8 +267,9 @@ def estimate_from_scalars(R: np.ndarray, t: np.ndarray, E: np.ndarray, s, n: int
         The problem's scalars (:data:`npoint.core.SCALARS`).
     n : int
         Its number of correspondences.
-    cert : dict or None
-        Its certificate (:func:`npoint.core.certificate_from`), or None when none was computed.
+    cert : dict, PendingCertificate or None
+        Its certificate (:class:`npoint.core.PendingCertificate`, or the dict of
+        :func:`npoint.core.certificate_from`), or None when none was computed.
     prt : float
         The pure-rotation threshold (§4.1).
     timings : dict
@@ -274,10 +284,17 @@ def estimate_from_scalars(R: np.ndarray, t: np.ndarray, E: np.ndarray, s, n: int
     Estimate
     """
     stat = s[_PURE]
-    return Estimate(E=E, R=R, t=t, cost=s[_COST], n_points=n, n_in_front=int(s[_IN_FRONT]),
-                    pure_rotation=stat < prt, pure_rotation_statistic=stat,
-                    cost_before_polish=s[_INITIAL_COST], local_iterations=int(s[_ITERATIONS]),
-                    path=path, certificate=cert, timings=timings, **extra)
+    if extra:
+        return Estimate(E=E, R=R, t=t, cost=s[_COST], n_points=n, n_in_front=int(s[_IN_FRONT]),
+                        pure_rotation=stat < prt, pure_rotation_statistic=stat,
+                        cost_before_polish=s[_INITIAL_COST],
+                        local_iterations=int(s[_ITERATIONS]), path=path, certificate=cert,
+                        timings=timings, **extra)
+    # the same by position, in the order of Estimate's fields (tests/test_fast.py checks it):
+    # matching 13 keywords costs ~4 µs of a solve with cold caches (docs/notes/speed.md)
+    return Estimate(E, R, t, s[_COST], n, int(s[_IN_FRONT]), stat < prt, stat,
+                    s[_INITIAL_COST], "fast", path, "adjugate", "none", True,
+                    int(s[_ITERATIONS]), cert, timings=timings)
 
 
 def estimate_from_core(out: core.BatchOutput, b: int, cert: dict | None, prt: float,

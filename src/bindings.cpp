@@ -9,6 +9,7 @@
 
 #include <utility>
 
+#define NPOINT_NUMPY_IMPORT  // this translation unit imports NumPy's C API (NB_MODULE below)
 #include "bindings_common.hpp"
 #include "npoint_core/pipeline.hpp"
 
@@ -120,8 +121,9 @@ class Engine {
             npoint::skew(r.t) * r.R;
         double s[kNumScalars];
         write_scalars(s, r);
-        const npoint::Vec23 lam = r.mult.lam * std::ldexp(1.0, r.scale_exp);
-        return nb::make_tuple(R, t, E, float_tuple(lam.data(), 23), float_tuple(s, kNumScalars));
+        Out lam = new_array({23});
+        Eigen::Map<npoint::Vec23>(lam.data()) = r.mult.lam * std::ldexp(1.0, r.scale_exp);
+        return nb::make_tuple(R, t, E, lam, float_tuple(s, kNumScalars));
     }
 
     nb::tuple solve(In<double> f1, In<double> f2, nb::object w_obj, In<int64_t> offsets,
@@ -212,6 +214,7 @@ void register_robust(nb::module_& m);
 void register_kernels(nb::module_& m);
 
 NB_MODULE(_core, m) {
+    if (_import_array() < 0) throw nb::python_error();
     m.doc() = "npoint's compiled core (C++17, Eigen): see npoint/core.py";
     m.attr("SCALARS") = kScalars;
     m.attr("TOL_ABS_MAX_REL") = npoint::kTolAbsMaxRel;

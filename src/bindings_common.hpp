@@ -1,14 +1,27 @@
-// What both binding files (bindings.cpp, bindings_robust.cpp) need: array types, new output
-// arrays owned by numpy, the ValueError of a failed check, and fixed-size inputs read from
-// arrays whose shape is checked first (a wrong shape is an error, never an out-of-bounds read).
+// What the binding files (bindings*.cpp) need: array types, new output arrays owned by numpy,
+// the ValueError of a failed check, and fixed-size inputs read from arrays whose shape is
+// checked first (a wrong shape is an error, never an out-of-bounds read).
 #pragma once
 
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+// Output arrays are made by NumPy's C API (one call), not by nanobind's ndarray export (which
+// calls numpy.array(obj, copy=…) from Python: ~0.8 µs per array warm, several µs with cold
+// caches — 3 of them were a fifth of a single solve). bindings.cpp imports the API table
+// (NPOINT_NUMPY_IMPORT); the other translation units share it.
+#define PY_ARRAY_UNIQUE_SYMBOL npoint_core_ARRAY_API
+#ifndef NPOINT_NUMPY_IMPORT
+#define NO_IMPORT_ARRAY
+#endif
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
 #include "npoint_core/common.hpp"
 
+#include <cstdint>
 #include <initializer_list>
+#include <type_traits>
 #include <utility>
 #include <string>
 
@@ -19,16 +32,32 @@ namespace nb = nanobind;
 template <class T>
 using InArray = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
 template <class T>
-using OutArray = nb::ndarray<nb::numpy, T>;
+constexpr int npy_type() {
+    if constexpr (std::is_same_v<T, double>) return NPY_FLOAT64;
+    else if constexpr (std::is_same_v<T, bool>) return NPY_BOOL;
+    else if constexpr (std::is_same_v<T, int64_t>) return NPY_INT64;
+    else static_assert(sizeof(T) == 0, "no NumPy type for T");
+}
 
-// A zero-filled array of `shape`, owned by the returned numpy array.
+inline bool is_ndarray(PyObject* o) { return PyArray_Check(o); }
+
+// A C-contiguous numpy.ndarray of T (a Python object; data() points at its elements).
+template <class T>
+class OutArray : public nb::object {
+  public:
+    NB_OBJECT_DEFAULT(OutArray, nb::object, "numpy.ndarray", is_ndarray)
+    T* data() const { return static_cast<T*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(ptr()))); }
+};
+
+// A zero-filled array of `shape`, owned by numpy.
 template <class T = double>
 OutArray<T> new_array(std::initializer_list<size_t> shape) {
-    size_t n = 1;
-    for (size_t s : shape) n *= s;
-    T* data = new T[n == 0 ? 1 : n]();
-    nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); });
-    return OutArray<T>(data, shape.size(), shape.begin(), owner);
+    npy_intp dims[NPY_MAXDIMS];
+    int nd = 0;
+    for (size_t s : shape) dims[nd++] = static_cast<npy_intp>(s);
+    PyObject* a = PyArray_ZEROS(nd, dims, npy_type<T>(), 0);
+    if (!a) throw nb::python_error();
+    return nb::steal<OutArray<T>>(a);
 }
 
 inline void require(bool ok, const std::string& what) {

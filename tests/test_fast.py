@@ -155,9 +155,9 @@ def test_run_one_agrees_with_the_batch_core_and_takes_every_start():
         assert s == tuple(out.s[0].tolist())
         assert np.array_equal(R, out.R[0]) and np.array_equal(t, out.t[0])
         assert np.array_equal(E, out.E[0])
-        assert list(lam) == (out.lam[0] * core.scale(out, 0)).tolist()
+        assert lam.tolist() == (out.lam[0] * core.scale(out, 0)).tolist()
         if kw.get("certify", True):
-            assert core.certificate_from(s, list(lam)) == core.certificate_dict(out, 0)
+            assert core.certificate_from(s, lam.tolist()) == core.certificate_dict(out, 0)
     bad = f1.copy()
     bad[7] = np.nan
     *_, s = core.run_one(bad, f2, None)
@@ -167,6 +167,92 @@ def test_run_one_agrees_with_the_batch_core_and_takes_every_start():
         core.run_one(f1, f2, None, init=(sc.R, None))
     with pytest.raises(TypeError, match="init R must be a real numeric array"):
         core.run_one(f1, f2, None, init=(sc.R * 1j, sc.t))
+
+
+def test_certificate_is_built_on_first_read_and_equals_the_eager_one(tmp_path):
+    """npoint.solve keeps the core's verdict pending (core.PendingCertificate): est.certified
+    reads it without building the dict; the first read of est.certificate builds exactly
+    certificate_from(s, lam) of the same core output and caches it; copies, pickles, JSON and
+    equality see the dict."""
+    import copy
+    import dataclasses
+    import pickle
+
+    from npoint import core
+
+    for seed, fov in ((0, 360.0), (4, 60.0)):
+        sc = npoint.make_scene(80, 0.5, seed=seed, fov_deg=fov)
+        est = npoint.solve(sc.f1, sc.f2)
+        pending = est.__dict__["_certificate"]
+        assert isinstance(pending, core.PendingCertificate)
+        assert est.certified is True and est.__dict__["_certificate"] is pending
+        *_, lam, s = core.run_one(sc.f1, sc.f2, None)
+        eager = core.certificate_from(s, lam.tolist())
+        restored = pickle.loads(pickle.dumps(est))  # pickled while pending
+        assert isinstance(restored.__dict__["_certificate"], core.PendingCertificate)
+        assert est.certificate == eager and est.certificate is est.certificate
+        assert type(est.certificate) is dict and type(est.certificate["lam"][0]) is float
+        assert restored.certificate == eager and restored.certified
+        assert copy.deepcopy(est).certificate == eager
+        assert dataclasses.replace(est).certificate == eager
+        est.to_json(tmp_path / "e.json")
+        back = npoint.Estimate.from_json(tmp_path / "e.json")
+        assert back.certificate["gap_abs"] == eager["gap_abs"] and back.certified
+    sc = npoint.make_scene(40, 0.5, seed=1)
+    uncertified = npoint.solve(sc.f1, sc.f2, certify=False)
+    assert uncertified.certificate is None and uncertified.certified is False
+    bare = npoint.Estimate(np.eye(3), np.eye(3), np.ones(3) / 3**0.5, 0.0, 8, 8, False, 1.0)
+    assert bare.certificate is None and not bare.certified
+    bare.certificate = {"certified": True}
+    assert bare.certified
+
+
+def test_estimate_of_the_fast_path_fills_every_field_by_name():
+    """estimate_from_scalars builds the Estimate by position (faster): each field must hold
+    what its name says (guards the order against a change of the dataclass)."""
+    from npoint import core
+    from npoint.solver import estimate_from_scalars
+
+    sc = npoint.make_scene(60, 0.5, seed=2, fov_deg=60.0)
+    R, t, E, lam, s = core.run_one(sc.f1, sc.f2, None)
+    cert = core.PendingCertificate(s, lam)
+    timings = {"total": 1.0}
+    est = estimate_from_scalars(R, t, E, s, 60, cert, 5e-3, timings, npoint.Route.FAST)
+    col = core.COL
+    expected = {"E": E, "R": R, "t": t, "cost": s[col["cost"]], "n_points": 60,
+                "n_in_front": int(s[col["in_front"]]),
+                "pure_rotation": s[col["pure_rotation"]] < 5e-3,
+                "pure_rotation_statistic": s[col["pure_rotation"]],
+                "cost_before_polish": s[col["initial_cost"]], "method": "fast",
+                "path": npoint.Route.FAST, "formulation": "adjugate", "backend": "none",
+                "polished": True, "local_iterations": int(s[col["iterations"]]),
+                "sdp_value": None, "rank_test": None, "sdp_iterations": 0, "timings": timings}
+    for name, value in expected.items():
+        got = getattr(est, name)
+        assert (got is value) or np.array_equal(got, value), name
+    assert est.__dict__["_certificate"] is cert
+    by_name = estimate_from_scalars(R, t, E, s, 60, cert, 5e-3, timings, npoint.Route.SDP,
+                                    method="sdp", polished=False)
+    assert (by_name.method, by_name.polished, by_name.path) == ("sdp", False, npoint.Route.SDP)
+
+
+def test_core_output_arrays_are_plain_owned_numpy_arrays():
+    """The core makes its output arrays with NumPy's C API: C-contiguous, owning and writeable
+    arrays of the right dtype and shape, independent between calls."""
+    from npoint import core
+
+    sc = npoint.make_scene(30, 0.5, seed=0)
+    R, t, E, lam, _ = core.run_one(sc.f1, sc.f2, None)
+    R2, *_ = core.run_one(sc.f1, sc.f2, None)
+    for a, shape in ((R, (3, 3)), (t, (3,)), (E, (3, 3)), (lam, (23,))):
+        assert type(a) is np.ndarray and a.dtype == np.float64 and a.shape == shape
+        assert a.flags.c_contiguous and a.flags.owndata and a.flags.writeable
+    assert np.allclose(E, np.cross(np.eye(3), t) @ R, atol=1e-15)  # [t]× R, row-major
+    R2[0, 0] = 7.0
+    assert R[0, 0] != 7.0
+    res = npoint.solve_robust(sc.f1, sc.f2, seed=0)
+    assert res.inliers.dtype == np.bool_ and res.inliers.shape == (30,)
+    assert res.inliers.flags.owndata or res.inliers.base is not None
 
 
 def test_core_options_stay_picklable_after_use():

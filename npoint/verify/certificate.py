@@ -492,7 +492,7 @@ def _proposal(form, prob, R, t, est, lam, tol_rel, tol_abs):
     *_, lam_core, s = core.run_one(
         prob.f1, prob.f2, prob.weights, init=(R, t),
         options=core.CoreOptions(max_iter=0, tol_rel=tol_rel, tol_abs=tol_abs))
-    cc = core.certificate_from(s, list(lam_core))
+    cc = core.certificate_from(s, lam_core.tolist())
     auto_abs = cc["tol_abs"]
     if lam is not None:
         return lam, None, auto_abs, "given"
