@@ -116,7 +116,7 @@ def bench_routes(args) -> list[dict]:
                 T[name].append(time.perf_counter() - t0)
                 if est:
                     t0 = time.perf_counter()
-                    est[0].certificate
+                    assert est[0].certificate["certified"] is ok
                     first_read.append(time.perf_counter() - t0)
                 cert[name].append(ok)
                 err[name].append(180.0 if R is None else npoint.rotation_error_deg(sc.R, R))

@@ -419,8 +419,9 @@ def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, *,
     -------
     (R, t, E, lam, s)
         The cheirality-consistent pose, ``E = [t]× R``, the multipliers (a (23,) array) in the
-        units of Eq. (7) (original frame) and the scalars :data:`SCALARS` (a tuple indexed like a row of
-        ``BatchOutput.s``; ``s[0]`` is the input-error code, :func:`raise_for_error`).
+        units of Eq. (7) (original frame) and the scalars :data:`SCALARS` (a tuple indexed
+        like a row of ``BatchOutput.s``; ``s[0]`` is the input-error code,
+        :func:`raise_for_error`).
     """
     R0 = t0 = None
     if init is not None:
