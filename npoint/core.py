@@ -108,6 +108,7 @@ REASON_TEXT = {
     Reason.NO_BOUND: "no shift made Q(λ) provably positive definite",
 }
 """A sentence per :class:`npoint.Reason` (``certificate["reason_text"]``)."""
+_REASON_AND_TEXT = tuple((r, REASON_TEXT[r]) for r in REASONS)  # by code: no Enum hashing
 CERTIFICATE_METHOD = ("IEEE-754 bounds: Rump's Cholesky test of Q(λ) + σI, the rounding of C "
                       "and Q bounded a priori, cost bounded at an exactly feasible point")
 """How the fast certificate is proved, in words (``certificate["method"]``); the
@@ -394,7 +395,7 @@ def _float64_rows(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, *,
+def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None,
             init: tuple[np.ndarray, np.ndarray] | None = None, options: CoreOptions = DEFAULT,
             certify: bool = True, start: str = "eight-point"
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[float, ...]]:
@@ -427,9 +428,8 @@ def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None, *,
     if init is not None:
         R0, t0 = (np.ascontiguousarray(as_real_array(v, name))
                   for v, name in zip(init, ("init R", "init t"), strict=True))
-    return engine().solve1(_float64_rows(f1), _float64_rows(f2),
-                           None if w is None else _float64_rows(w), R0, t0, options.settings,
-                           certify, STARTS[start])
+    # the binding converts other float dtypes and layouts to C-contiguous float64 itself
+    return engine().solve1(f1, f2, w, R0, t0, options.settings, certify, STARTS[start])
 
 
 _INPUT_ERRORS = {
@@ -594,9 +594,9 @@ def certificate_from(s, lam: list[float]) -> dict:
     (J. Zhao, TPAMI 2020, Eq. (19)); the rounding-error bounds are docs/notes/rigour.md.
     """
     sc = math.ldexp(1.0, int(s[_SCALE_EXP]))
-    reason = REASONS[int(s[_REASON])]
+    reason, text = _REASON_AND_TEXT[int(s[_REASON])]
     return {
-        "certified": s[_CERTIFIED] > 0, "reason": reason, "reason_text": REASON_TEXT[reason],
+        "certified": s[_CERTIFIED] > 0, "reason": reason, "reason_text": text,
         "lower_bound": s[_LOWER], "upper_bound": s[_UPPER], "cost": s[_COST],
         "gap_abs": s[_GAP], "gap_rel": s[_GAP_REL], "tol_rel": s[_TOL_REL],
         "tol_abs": s[_TOL_ABS], "allowed_gap": s[_ALLOWED], "precision_floor": s[_FLOOR],
@@ -611,7 +611,7 @@ def certificate_from(s, lam: list[float]) -> dict:
     }
 
 
-class PendingCertificate:
+class PendingCertificate(tuple):
     """The verdict and multipliers of one problem as the core returned them, turned into the
     certificate dict (:func:`certificate_from`) when ``Estimate.certificate`` is first read.
 
@@ -619,31 +619,24 @@ class PendingCertificate:
     Python rendering is deferred, so that a caller who reads ``est.certified``, ``est.R`` and
     ``est.t`` does not pay for a 21-entry dict per solve (docs/notes/speed.md).
 
-    Parameters
-    ----------
+    A pair ``(s, lam)`` (a tuple, made without a Python-level ``__init__``):
+
     s : tuple of float
         The scalars :data:`SCALARS` (those of :func:`run_one`).
     lam : (23,) ndarray
         The multipliers in the units of Eq. (7).
     """
 
-    __slots__ = ("s", "lam")
-
-    def __init__(self, s: tuple[float, ...], lam: np.ndarray):
-        self.s = s
-        self.lam = lam
+    __slots__ = ()
 
     @property
     def certified(self) -> bool:
         """The verdict (``certificate["certified"]``), read without building the dict."""
-        return self.s[_CERTIFIED] > 0
+        return self[0][_CERTIFIED] > 0
 
     def build(self) -> dict:
         """The certificate dict (:func:`certificate_from`)."""
-        return certificate_from(self.s, self.lam.tolist())
-
-    def __reduce__(self):
-        return PendingCertificate, (self.s, self.lam)
+        return certificate_from(self[0], self[1].tolist())
 
 
 @dataclass(frozen=True)

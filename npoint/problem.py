@@ -115,7 +115,8 @@ def as_pair(f1, f2, weights=None) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     Returns
     -------
     (f1, f2, weights) : tuple
-        float64 arrays (weights may be None).
+        float64 arrays (weights may be None); float64 (N, 3) arrays are returned as given, in
+        any memory layout (the core's bindings copy a non-contiguous one).
 
     Raises
     ------
@@ -123,12 +124,11 @@ def as_pair(f1, f2, weights=None) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     """
     if not (type(f1) is np.ndarray and type(f2) is np.ndarray and f1.dtype is F64
             and f2.dtype is F64 and f1.ndim == 2 and f1.shape[1] == 3 and f2.ndim == 2
-            and f2.shape[1] == 3 and f1.flags.c_contiguous
-            and f2.flags.c_contiguous):  # else: the full checks, naming what is wrong
+            and f2.shape[1] == 3):  # else: the full checks, naming what is wrong
         f1, f2 = as_rows(f1, "f1"), as_rows(f2, "f2")
     if f1.shape != f2.shape:
         raise ValueError(f"f1 and f2 must have the same shape, got {f1.shape} and {f2.shape}")
-    return f1, f2, as_weights(weights, len(f1))
+    return f1, f2, None if weights is None else as_weights(weights, len(f1))
 
 
 def validated(f1, f2, weights=None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:

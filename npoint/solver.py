@@ -47,8 +47,6 @@ METHODS = ("fast", "sdp")
 
 def _core_options(options, tol_rel, tol_abs) -> core.CoreOptions:
     """``options`` (default :data:`npoint.core.DEFAULT`) with the certificate tolerances."""
-    if options is None and tol_abs is None and tol_rel is TOL_REL:
-        return core.DEFAULT  # the defaults
     core.check_tolerances(tol_rel, tol_abs)
     base = options if options is not None else core.DEFAULT
     if not isinstance(base, core.CoreOptions):
@@ -57,10 +55,6 @@ def _core_options(options, tol_rel, tol_abs) -> core.CoreOptions:
 
 
 def _check_options(polish, rank_threshold, pure_rotation_threshold, method, certify):
-    if (polish is True and certify is None and method == "fast"
-            and rank_threshold is RANK_THRESHOLD
-            and pure_rotation_threshold is PURE_ROTATION_THRESHOLD):
-        return  # the defaults
     if polish is not True and polish is not False:
         raise TypeError("polish must be True or False")
     if certify is not None and certify is not True and certify is not False:
@@ -180,8 +174,15 @@ def solve(
     (True, True)
     """
     t_start = time.perf_counter()
-    _check_options(polish, rank_threshold, pure_rotation_threshold, method, certify)
-    opts = _core_options(options, tol_rel, tol_abs)
+    # Python calls are what a solve costs most when the caches are cold (docs/notes/speed.md):
+    # the default settings need no checks
+    if (method == "fast" and polish is True and certify is None and options is None
+            and tol_abs is None and tol_rel is TOL_REL and rank_threshold is RANK_THRESHOLD
+            and pure_rotation_threshold is PURE_ROTATION_THRESHOLD):
+        opts = core.DEFAULT
+    else:
+        _check_options(polish, rank_threshold, pure_rotation_threshold, method, certify)
+        opts = _core_options(options, tol_rel, tol_abs)
     f1, f2, w = as_pair(f1, f2, weights)
     if method == "sdp":
         if init is not None:
@@ -242,16 +243,16 @@ def check_init(init) -> tuple[np.ndarray, np.ndarray]:
 
 def _run_core(f1, f2, w, start, certify, opts, prt, path, t_start, *, mode="eight-point",
               **extra) -> Estimate:
-    R, t, E, lam, s = core.run_one(f1, f2, w, init=start, options=opts, certify=certify,
-                                   start=mode)
-    core.raise_for_error(s)
-    cert = core.PendingCertificate(s, lam) if certify else None
+    R, t, E, lam, s = core.run_one(f1, f2, w, start, opts, certify, mode)  # by position: cheaper
+    if s[_ERROR]:
+        core.raise_for_error(s)
+    cert = core.PendingCertificate((s, lam)) if certify else None
     timings = {"total": time.perf_counter() - t_start}
     return estimate_from_scalars(R, t, E, s, len(f1), cert, prt, timings, path, **extra)
 
 
-_COST, _IN_FRONT, _PURE, _INITIAL_COST, _ITERATIONS = (core.COL[k] for k in (
-    "cost", "in_front", "pure_rotation", "initial_cost", "iterations"))
+_ERROR, _COST, _IN_FRONT, _PURE, _INITIAL_COST, _ITERATIONS = (core.COL[k] for k in (
+    "error", "cost", "in_front", "pure_rotation", "initial_cost", "iterations"))
 
 
 def estimate_from_scalars(R: np.ndarray, t: np.ndarray, E: np.ndarray, s, n: int,

@@ -215,7 +215,7 @@ def test_estimate_of_the_fast_path_fills_every_field_by_name():
 
     sc = npoint.make_scene(60, 0.5, seed=2, fov_deg=60.0)
     R, t, E, lam, s = core.run_one(sc.f1, sc.f2, None)
-    cert = core.PendingCertificate(s, lam)
+    cert = core.PendingCertificate((s, lam))
     timings = {"total": 1.0}
     est = estimate_from_scalars(R, t, E, s, 60, cert, 5e-3, timings, npoint.Route.FAST)
     col = core.COL
@@ -253,6 +253,24 @@ def test_core_output_arrays_are_plain_owned_numpy_arrays():
     res = npoint.solve_robust(sc.f1, sc.f2, seed=0)
     assert res.inliers.dtype == np.bool_ and res.inliers.shape == (30,)
     assert res.inliers.flags.owndata or res.inliers.base is not None
+
+
+def test_any_memory_layout_and_float_dtype_give_the_same_solve():
+    """as_pair passes float64 arrays through in any layout; the binding copies what is not
+    C-contiguous (and other float dtypes are converted first): the same pose to the last bit."""
+    sc = npoint.make_scene(40, 0.5, seed=6, fov_deg=60.0)
+    ref = npoint.solve(sc.f1, sc.f2)
+    wide = np.zeros((40, 6))
+    wide[:, ::2] = sc.f1
+    f32 = sc.f2.astype(np.float32)
+    variants = [(np.asfortranarray(sc.f1), sc.f2), (wide[:, ::2], sc.f2),
+                (sc.f1[::-1][::-1], np.asfortranarray(sc.f2))]
+    for a, b in variants:
+        assert not (a.flags.c_contiguous and b.flags.c_contiguous) or a is sc.f1
+        e = npoint.solve(a, b)
+        assert np.array_equal(e.R, ref.R) and e.cost == ref.cost and e.certified
+    e32 = npoint.solve(sc.f1, f32)
+    assert e32.certified and rot_err(e32.R, ref.R) < 1e-3  # bearings rounded to float32
 
 
 def test_core_options_stay_picklable_after_use():
