@@ -619,8 +619,11 @@ class PendingCertificate(tuple):
     Python rendering is deferred, so that a caller who reads ``est.certified``, ``est.R`` and
     ``est.t`` does not pay for a 21-entry dict per solve (docs/notes/speed.md).
 
-    A pair ``(s, lam)`` (a tuple, made without a Python-level ``__init__``):
+    A triple ``(certified, s, lam)`` (a tuple: made without a Python-level ``__init__``, and
+    ``Estimate.certified`` reads item 0 without a call):
 
+    certified : bool
+        The verdict, ``s[COL["certified"]] > 0`` (:meth:`of`).
     s : tuple of float
         The scalars :data:`SCALARS` (those of :func:`run_one`).
     lam : (23,) ndarray
@@ -629,14 +632,14 @@ class PendingCertificate(tuple):
 
     __slots__ = ()
 
-    @property
-    def certified(self) -> bool:
-        """The verdict (``certificate["certified"]``), read without building the dict."""
-        return self[0][_CERTIFIED] > 0
+    @classmethod
+    def of(cls, s: tuple[float, ...], lam: np.ndarray) -> PendingCertificate:
+        """The pending certificate of the core's scalars ``s`` and multipliers ``lam``."""
+        return cls((s[_CERTIFIED] > 0, s, lam))
 
     def build(self) -> dict:
         """The certificate dict (:func:`certificate_from`)."""
-        return certificate_from(self[0], self[1].tolist())
+        return certificate_from(self[1], self[2].tolist())
 
 
 @dataclass(frozen=True)

@@ -122,9 +122,9 @@ class RankTest:
 
 class _CertificateField:
     """The ``certificate`` field of :class:`Estimate`: a dict, None, or a pending certificate
-    (:class:`npoint.core.PendingCertificate`: ``certified`` and ``build()``) that becomes its
-    dict on first read and stays that dict (a data descriptor; dataclasses call ``__get__``
-    with no instance for the field's default, None)."""
+    (:class:`npoint.core.PendingCertificate`: a tuple whose item 0 is the verdict, with
+    ``build()``) that becomes its dict on first read and stays that dict (a data descriptor;
+    dataclasses call ``__get__`` with no instance for the field's default, None)."""
 
     def __set_name__(self, owner, name):
         self.slot = "_" + name
@@ -239,7 +239,7 @@ class Estimate:
         c = self.__dict__["_certificate"]
         if c is None or type(c) is dict:
             return bool(c and c.get("certified"))
-        return c.certified  # a pending certificate: its verdict, without building the dict
+        return c[0]  # a pending certificate: its verdict, without building the dict
 
     @property
     def warnings(self) -> list[str]:

@@ -246,13 +246,15 @@ def _run_core(f1, f2, w, start, certify, opts, prt, path, t_start, *, mode="eigh
     R, t, E, lam, s = core.run_one(f1, f2, w, start, opts, certify, mode)  # by position: cheaper
     if s[_ERROR]:
         core.raise_for_error(s)
-    cert = core.PendingCertificate((s, lam)) if certify else None
+    # PendingCertificate.of(s, lam), without the call
+    cert = core.PendingCertificate((s[_CERTIFIED] > 0, s, lam)) if certify else None
     timings = {"total": time.perf_counter() - t_start}
     return estimate_from_scalars(R, t, E, s, len(f1), cert, prt, timings, path, **extra)
 
 
-_ERROR, _COST, _IN_FRONT, _PURE, _INITIAL_COST, _ITERATIONS = (core.COL[k] for k in (
-    "error", "cost", "in_front", "pure_rotation", "initial_cost", "iterations"))
+_ERROR, _CERTIFIED, _COST, _IN_FRONT, _PURE, _INITIAL_COST, _ITERATIONS = (
+    core.COL[k] for k in ("error", "certified", "cost", "in_front", "pure_rotation",
+                          "initial_cost", "iterations"))
 
 
 def estimate_from_scalars(R: np.ndarray, t: np.ndarray, E: np.ndarray, s, n: int,

@@ -187,6 +187,8 @@ def test_certificate_is_built_on_first_read_and_equals_the_eager_one(tmp_path):
         assert isinstance(pending, core.PendingCertificate)
         assert est.certified is True and est.__dict__["_certificate"] is pending
         *_, lam, s = core.run_one(sc.f1, sc.f2, None)
+        of = core.PendingCertificate.of(s, lam)  # what solve builds, without the call
+        assert pending[:2] == of[:2] and np.array_equal(pending[2], of[2])
         eager = core.certificate_from(s, lam.tolist())
         restored = pickle.loads(pickle.dumps(est))  # pickled while pending
         assert isinstance(restored.__dict__["_certificate"], core.PendingCertificate)
@@ -215,7 +217,7 @@ def test_estimate_of_the_fast_path_fills_every_field_by_name():
 
     sc = npoint.make_scene(60, 0.5, seed=2, fov_deg=60.0)
     R, t, E, lam, s = core.run_one(sc.f1, sc.f2, None)
-    cert = core.PendingCertificate((s, lam))
+    cert = core.PendingCertificate.of(s, lam)
     timings = {"total": 1.0}
     est = estimate_from_scalars(R, t, E, s, 60, cert, 5e-3, timings, npoint.Route.FAST)
     col = core.COL
