@@ -634,7 +634,19 @@ class PendingCertificate(tuple):
 
     @classmethod
     def of(cls, s: tuple[float, ...], lam: np.ndarray) -> PendingCertificate:
-        """The pending certificate of the core's scalars ``s`` and multipliers ``lam``."""
+        """The pending certificate of the core's output for one problem.
+
+        Parameters
+        ----------
+        s : tuple of float
+            The scalars :data:`SCALARS` (those of :func:`run_one`).
+        lam : (23,) ndarray
+            The multipliers (those of :func:`run_one`).
+
+        Returns
+        -------
+        PendingCertificate
+        """
         return cls((s[_CERTIFIED] > 0, s, lam))
 
     def build(self) -> dict:

@@ -7,6 +7,7 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include <optional>
 #include <utility>
 
 #define NPOINT_NUMPY_IMPORT  // this translation unit imports NumPy's C API (NB_MODULE below)
@@ -22,6 +23,7 @@ namespace {
 template <class T>
 using In = npoint::py::InArray<T>;
 using Out = npoint::py::OutArray<double>;
+using npoint::py::F64Array;
 using npoint::py::mat3;
 using npoint::py::new_array;
 using npoint::py::require;
@@ -89,13 +91,19 @@ class Engine {
 
     // One problem, the lean path of npoint.solve: (R, t, E, λ · 2^scale_exp as a tuple, the
     // scalars of kScalars as a tuple).
-    nb::tuple solve1(In<double> f1, In<double> f2, nb::object w_obj, nb::object R0_obj,
+    nb::tuple solve1(nb::handle f1_obj, nb::handle f2_obj, nb::object w_obj, nb::object R0_obj,
                      nb::object t0_obj, const npoint::SolveOptions& settings, bool certify,
                      int start) {
+        const F64Array f1(f1_obj), f2(f2_obj);
         Index n = 0;
         const auto [a, b] = rows3_pair(f1, f2, n);
-        In<double> w_arr;
-        const double* w = optional_weights(w_obj, n, w_arr);
+        std::optional<F64Array> w_arr;
+        if (!w_obj.is_none()) {
+            w_arr.emplace(w_obj);
+            require(w_arr->ndim() == 1 && Index(w_arr->shape(0)) == n,
+                    "weights must have shape (N,)");
+        }
+        const double* w = w_arr ? w_arr->data() : nullptr;
         npoint::SolveOptions opt = settings;
         opt.certify = certify;
         opt.start = static_cast<npoint::Start>(start);

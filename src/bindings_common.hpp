@@ -64,6 +64,25 @@ inline void require(bool ok, const std::string& what) {
     if (!ok) throw nb::value_error(what.c_str());
 }
 
+// A C-contiguous float64 NumPy array made from `obj` by NumPy's C API (the array itself when it
+// is one; else a converted copy), for the single-problem path: nanobind's ndarray caster goes
+// through obj.__dlpack__() (a Python method call and a capsule per argument).
+class F64Array {
+  public:
+    explicit F64Array(nb::handle obj) {
+        PyObject* a = PyArray_FROMANY(obj.ptr(), NPY_FLOAT64, 0, 0, NPY_ARRAY_IN_ARRAY);
+        if (!a) throw nb::python_error();
+        keep_ = nb::steal(a);
+    }
+    int ndim() const { return PyArray_NDIM(arr()); }
+    size_t shape(int i) const { return static_cast<size_t>(PyArray_DIM(arr(), i)); }
+    const double* data() const { return static_cast<const double*>(PyArray_DATA(arr())); }
+
+  private:
+    nb::object keep_;
+    PyArrayObject* arr() const { return reinterpret_cast<PyArrayObject*>(keep_.ptr()); }
+};
+
 // A (3, 3) row-major matrix, a (9, 9) row-major matrix and a 3-vector.
 inline Mat3 mat3(const InArray<double>& a, const char* name) {
     require(a.ndim() == 2 && a.shape(0) == 3 && a.shape(1) == 3,
@@ -82,16 +101,17 @@ inline Vec3 vec3(const InArray<double>& a, const char* name) {
     return Eigen::Map<const Vec3>(a.data());
 }
 
-// An (N, 3) array of bearings.
-inline const double* rows3(const InArray<double>& a, const char* name, Index& n) {
+// An (N, 3) array of bearings (an InArray<double> or an F64Array).
+template <class A>
+const double* rows3(const A& a, const char* name, Index& n) {
     require(a.ndim() == 2 && a.shape(1) == 3, std::string(name) + " must have shape (N, 3)");
     n = static_cast<Index>(a.shape(0));
     return a.data();
 }
 
 // Two (N, 3) arrays of bearings with the same N.
-inline std::pair<const double*, const double*> rows3_pair(const InArray<double>& f1,
-                                                          const InArray<double>& f2, Index& n) {
+template <class A>
+std::pair<const double*, const double*> rows3_pair(const A& f1, const A& f2, Index& n) {
     Index n2 = 0;
     const double* a = rows3(f1, "f1", n);
     const double* b = rows3(f2, "f2", n2);
