@@ -187,7 +187,8 @@ class Estimate:
     certificate : dict or None
         The core's certificate: ``certified``, ``reason``, ``lower_bound``, ``upper_bound``,
         ``gap_abs``, ``gap_rel``, ``tol_rel``, ``tol_abs``, the multipliers ``lam`` and shift
-        ``delta`` (:func:`npoint.core.certificate_dict`).
+        ``delta`` (:func:`npoint.core.certificate_from`). The fast path proves the verdict in
+        the core; the dict is built on its first read (:attr:`certified` does not need it).
     sdp_value, dual_value : float or None
         Primal and dual objective of the SDP (18)/(19), floating point.
     singular_values_Xe, singular_values_Xt : ndarray or None
