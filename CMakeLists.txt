@@ -17,7 +17,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 # NumPy's headers: output arrays are made with its C API (src/bindings_common.hpp). Built
-# against NumPy >= 2 (a build requirement), the extension runs with NumPy 1.x and 2.x.
+# against NumPy >= 2 (a build requirement) for the API of NumPy 1.23 (NPY_TARGET_VERSION
+# below), the extension runs with the NumPy >= 1.24 the package requires (checked with 1.26.4).
 find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
 
 execute_process(
@@ -52,7 +53,8 @@ target_compile_options(_core PRIVATE -O3 -ffp-contract=off -fno-fast-math -Wall)
 # All our matrices are small (≤ 15 × 15 fixed, ≤ 23 dynamic): coefficient-based products for
 # them, not Eigen's blocked GEMM (whose packing dominated the 9×9 × 9×5 products of the
 # Newton step and the canonical-frame transforms: 10–15 % of a solve).
-target_compile_definitions(_core PRIVATE EIGEN_GEMM_TO_COEFFBASED_THRESHOLD=48)
+target_compile_definitions(_core PRIVATE EIGEN_GEMM_TO_COEFFBASED_THRESHOLD=48
+  NPY_TARGET_VERSION=NPY_1_23_API_VERSION)
 find_package(Threads REQUIRED)
 target_link_libraries(_core PRIVATE Threads::Threads)
 

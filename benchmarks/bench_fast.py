@@ -116,8 +116,10 @@ def bench_routes(args) -> list[dict]:
                 T[name].append(time.perf_counter() - t0)
                 if est:
                     t0 = time.perf_counter()
-                    assert est[0].certificate["certified"] is ok
+                    c = est[0].certificate
                     first_read.append(time.perf_counter() - t0)
+                    if c["certified"] is not ok:
+                        raise RuntimeError("est.certified disagrees with est.certificate")
                 cert[name].append(ok)
                 err[name].append(180.0 if R is None else npoint.rotation_error_deg(sc.R, R))
         base = np.median(T["PoseLib relpose_8pt"]) if "PoseLib relpose_8pt" in T else np.nan

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import CoreUnavailableError
+from .estimate import PendingCertificate  # noqa: F401  (the type solve's estimates carry)
 from .problem import F64, as_real_array
 from .status import Reason
 
@@ -609,49 +610,6 @@ def certificate_from(s, lam: list[float]) -> dict:
         "multiplier_search": SEARCH_NAMES[int(s[_SEARCH])],
         "search_newton_steps": int(s[_SEARCH_STEPS]),
     }
-
-
-class PendingCertificate(tuple):
-    """The verdict and multipliers of one problem as the core returned them, turned into the
-    certificate dict (:func:`certificate_from`) when ``Estimate.certificate`` is first read.
-
-    The proof is complete when the core returns (the verdict is computed there); only its
-    Python rendering is deferred, so that a caller who reads ``est.certified``, ``est.R`` and
-    ``est.t`` does not pay for a 21-entry dict per solve (docs/notes/speed.md).
-
-    A triple ``(certified, s, lam)`` (a tuple: made without a Python-level ``__init__``, and
-    ``Estimate.certified`` reads item 0 without a call):
-
-    certified : bool
-        The verdict, ``s[COL["certified"]] > 0`` (:meth:`of`).
-    s : tuple of float
-        The scalars :data:`SCALARS` (those of :func:`run_one`).
-    lam : (23,) ndarray
-        The multipliers in the units of Eq. (7).
-    """
-
-    __slots__ = ()
-
-    @classmethod
-    def of(cls, s: tuple[float, ...], lam: np.ndarray) -> PendingCertificate:
-        """The pending certificate of the core's output for one problem.
-
-        Parameters
-        ----------
-        s : tuple of float
-            The scalars :data:`SCALARS` (those of :func:`run_one`).
-        lam : (23,) ndarray
-            The multipliers (those of :func:`run_one`).
-
-        Returns
-        -------
-        PendingCertificate
-        """
-        return cls((s[_CERTIFIED] > 0, s, lam))
-
-    def build(self) -> dict:
-        """The certificate dict (:func:`certificate_from`)."""
-        return certificate_from(self[1], self[2].tolist())
 
 
 @dataclass(frozen=True)

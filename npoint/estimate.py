@@ -120,25 +120,71 @@ class RankTest:
     name: str = "Theorem 2 rank diagnostic (not a proof)"
 
 
-class _CertificateField:
-    """The ``certificate`` field of :class:`Estimate`: a dict, None, or a pending certificate
-    (:class:`npoint.core.PendingCertificate`: a tuple whose item 0 is the verdict, with
-    ``build()``) that becomes its dict on first read and stays that dict (a data descriptor;
-    dataclasses call ``__get__`` with no instance for the field's default, None)."""
+class PendingCertificate(tuple):
+    """The verdict and multipliers of one problem as the core returned them, turned into the
+    certificate dict (:func:`npoint.core.certificate_from`) when ``Estimate.certificate`` is
+    first read.
 
-    def __set_name__(self, owner, name):
-        self.slot = "_" + name
+    The proof is complete when the core returns (the verdict is computed there); only its
+    Python rendering is deferred, so that a caller who reads ``est.certified``, ``est.R`` and
+    ``est.t`` does not pay for a 21-entry dict per solve (docs/notes/speed.md).
+
+    A triple ``(certified, s, lam)`` (a tuple: made without a Python-level ``__init__``, and
+    ``Estimate.certified`` reads item 0 without a call):
+
+    certified : bool
+        The verdict, ``s[npoint.core.COL["certified"]] > 0`` (:meth:`of`).
+    s : tuple of float
+        The scalars :data:`npoint.core.SCALARS` (those of :func:`npoint.core.run_one`).
+    lam : (23,) ndarray
+        The multipliers in the units of Eq. (7).
+    """
+
+    __slots__ = ()
+
+    @classmethod
+    def of(cls, s: tuple[float, ...], lam: np.ndarray) -> PendingCertificate:
+        """The pending certificate of the core's output for one problem.
+
+        Parameters
+        ----------
+        s : tuple of float
+            The scalars :data:`npoint.core.SCALARS` (those of :func:`npoint.core.run_one`).
+        lam : (23,) ndarray
+            The multipliers (those of :func:`npoint.core.run_one`).
+
+        Returns
+        -------
+        PendingCertificate
+        """
+        from .core import COL
+
+        return cls((s[COL["certified"]] > 0, s, lam))
+
+    def build(self) -> dict:
+        """The certificate dict (:func:`npoint.core.certificate_from`)."""
+        from .core import certificate_from
+
+        return certificate_from(self[1], self[2].tolist())
+
+
+class _CertificateField:
+    """The ``certificate`` field of :class:`Estimate`: a dict (or None), or a
+    :class:`PendingCertificate` that becomes its dict on first read and stays that dict. A data
+    descriptor storing the value under the instance's own ``certificate`` key, as a plain field
+    would (so pickles of either version load in the other; :meth:`Estimate.__getstate__`
+    pickles the dict); dataclasses call ``__get__`` with no instance for the default, None."""
 
     def __get__(self, obj, objtype=None):
         if obj is None:
             return None
-        v = obj.__dict__[self.slot]
-        if v is not None and type(v) is not dict:
-            v = obj.__dict__[self.slot] = v.build()
+        v = obj.__dict__.get("certificate")
+        if type(v) is PendingCertificate:
+            v = obj.__dict__["certificate"] = v.build()
         return v
 
     def __set__(self, obj, value):
-        obj.__dict__[self.slot] = value
+        obj.__dict__["certificate"] = value
 
 
 @dataclass
@@ -237,10 +283,16 @@ class Estimate:
     def certified(self) -> bool:
         """True when the core's rigorous certificate proved this pose optimal within its
         stated tolerance (``certificate["tol_rel"]``, ``certificate["tol_abs"]``)."""
-        c = self.__dict__["_certificate"]
-        if c is None or type(c) is dict:
-            return bool(c and c.get("certified"))
-        return c[0]  # a pending certificate: its verdict, without building the dict
+        c = self.__dict__.get("certificate")
+        if type(c) is PendingCertificate:
+            return c[0]  # its verdict, without building the dict
+        return bool(c and c.get("certified"))
+
+    def __getstate__(self) -> dict:
+        # pickles carry the certificate's dict (readable without PendingCertificate)
+        state = dict(self.__dict__)
+        state["certificate"] = self.certificate
+        return state
 
     @property
     def warnings(self) -> list[str]:

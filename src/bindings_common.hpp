@@ -31,6 +31,8 @@ namespace nb = nanobind;
 
 template <class T>
 using InArray = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
+static_assert(sizeof(bool) == 1, "NumPy's bool arrays hold one byte per element");
+
 template <class T>
 constexpr int npy_type() {
     if constexpr (std::is_same_v<T, double>) return NPY_FLOAT64;

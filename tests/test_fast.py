@@ -170,10 +170,12 @@ def test_run_one_agrees_with_the_batch_core_and_takes_every_start():
 
 
 def test_certificate_is_built_on_first_read_and_equals_the_eager_one(tmp_path):
-    """npoint.solve keeps the core's verdict pending (core.PendingCertificate): est.certified
-    reads it without building the dict; the first read of est.certificate builds exactly
-    certificate_from(s, lam) of the same core output and caches it; copies, pickles, JSON and
-    equality see the dict."""
+    """npoint.solve keeps the core's verdict pending (PendingCertificate): est.certified reads
+    it without building the dict; the first read of est.certificate builds exactly
+    certificate_from(s, lam) of the same core output and caches it; pickles, copies,
+    dataclasses.replace and JSON see the dict; pickles of the previous layout (a plain
+    ``certificate`` entry) load; dict subclasses are certificates like dicts."""
+    import collections
     import copy
     import dataclasses
     import pickle
@@ -183,23 +185,29 @@ def test_certificate_is_built_on_first_read_and_equals_the_eager_one(tmp_path):
     for seed, fov in ((0, 360.0), (4, 60.0)):
         sc = npoint.make_scene(80, 0.5, seed=seed, fov_deg=fov)
         est = npoint.solve(sc.f1, sc.f2)
-        pending = est.__dict__["_certificate"]
-        assert isinstance(pending, core.PendingCertificate)
-        assert est.certified is True and est.__dict__["_certificate"] is pending
+        pending = est.__dict__["certificate"]
+        assert type(pending) is core.PendingCertificate
+        assert est.certified is True and est.__dict__["certificate"] is pending
         *_, lam, s = core.run_one(sc.f1, sc.f2, None)
         of = core.PendingCertificate.of(s, lam)  # what solve builds, without the call
         assert pending[:2] == of[:2] and np.array_equal(pending[2], of[2])
         eager = core.certificate_from(s, lam.tolist())
-        restored = pickle.loads(pickle.dumps(est))  # pickled while pending
-        assert isinstance(restored.__dict__["_certificate"], core.PendingCertificate)
+        state = pickle.loads(pickle.dumps(est)).__dict__  # pickled while pending
+        assert type(state["certificate"]) is dict and state["certificate"] == eager
         assert est.certificate == eager and est.certificate is est.certificate
         assert type(est.certificate) is dict and type(est.certificate["lam"][0]) is float
-        assert restored.certificate == eager and restored.certified
         assert copy.deepcopy(est).certificate == eager
         assert dataclasses.replace(est).certificate == eager
         est.to_json(tmp_path / "e.json")
         back = npoint.Estimate.from_json(tmp_path / "e.json")
         assert back.certificate["gap_abs"] == eager["gap_abs"] and back.certified
+        # the previous layout: every field a plain instance entry, as old pickles restore it
+        old = object.__new__(npoint.Estimate)
+        old.__dict__.update({f.name: getattr(est, f.name) for f in dataclasses.fields(est)})
+        assert old.certified and old.certificate == eager and "certificate" in old.to_dict()
+        for kind in (collections.OrderedDict, lambda d: collections.defaultdict(int, d)):
+            other = dataclasses.replace(est, certificate=kind(eager))
+            assert other.certified is True and other.certificate == eager
     sc = npoint.make_scene(40, 0.5, seed=1)
     uncertified = npoint.solve(sc.f1, sc.f2, certify=False)
     assert uncertified.certificate is None and uncertified.certified is False
@@ -207,11 +215,13 @@ def test_certificate_is_built_on_first_read_and_equals_the_eager_one(tmp_path):
     assert bare.certificate is None and not bare.certified
     bare.certificate = {"certified": True}
     assert bare.certified
+    assert not object.__new__(npoint.Estimate).certified  # made without __init__
 
 
 def test_estimate_of_the_fast_path_fills_every_field_by_name():
     """estimate_from_scalars builds the Estimate by position (faster): each field must hold
-    what its name says (guards the order against a change of the dataclass)."""
+    what its name says, with its type (guards the order against a change of the dataclass;
+    n_points differs from n_in_front, and method is a str where path is a Route)."""
     from npoint import core
     from npoint.solver import estimate_from_scalars
 
@@ -219,9 +229,9 @@ def test_estimate_of_the_fast_path_fills_every_field_by_name():
     R, t, E, lam, s = core.run_one(sc.f1, sc.f2, None)
     cert = core.PendingCertificate.of(s, lam)
     timings = {"total": 1.0}
-    est = estimate_from_scalars(R, t, E, s, 60, cert, 5e-3, timings, npoint.Route.FAST)
+    est = estimate_from_scalars(R, t, E, s, 77, cert, 5e-3, timings, npoint.Route.FAST)
     col = core.COL
-    expected = {"E": E, "R": R, "t": t, "cost": s[col["cost"]], "n_points": 60,
+    expected = {"E": E, "R": R, "t": t, "cost": s[col["cost"]], "n_points": 77,
                 "n_in_front": int(s[col["in_front"]]),
                 "pure_rotation": s[col["pure_rotation"]] < 5e-3,
                 "pure_rotation_statistic": s[col["pure_rotation"]],
@@ -229,10 +239,12 @@ def test_estimate_of_the_fast_path_fills_every_field_by_name():
                 "path": npoint.Route.FAST, "formulation": "adjugate", "backend": "none",
                 "polished": True, "local_iterations": int(s[col["iterations"]]),
                 "sdp_value": None, "rank_test": None, "sdp_iterations": 0, "timings": timings}
+    assert est.n_in_front == 60 and est.local_iterations > 0
     for name, value in expected.items():
         got = getattr(est, name)
+        assert type(got) is type(value), name
         assert (got is value) or np.array_equal(got, value), name
-    assert est.__dict__["_certificate"] is cert
+    assert est.__dict__["certificate"] is cert
     by_name = estimate_from_scalars(R, t, E, s, 60, cert, 5e-3, timings, npoint.Route.SDP,
                                     method="sdp", polished=False)
     assert (by_name.method, by_name.polished, by_name.path) == ("sdp", False, npoint.Route.SDP)
@@ -254,7 +266,7 @@ def test_core_output_arrays_are_plain_owned_numpy_arrays():
     assert R[0, 0] != 7.0
     res = npoint.solve_robust(sc.f1, sc.f2, seed=0)
     assert res.inliers.dtype == np.bool_ and res.inliers.shape == (30,)
-    assert res.inliers.flags.owndata or res.inliers.base is not None
+    assert res.inliers.flags.c_contiguous and res.inliers.flags.writeable
 
 
 def test_any_memory_layout_and_float_dtype_give_the_same_solve():
@@ -268,11 +280,17 @@ def test_any_memory_layout_and_float_dtype_give_the_same_solve():
     variants = [(np.asfortranarray(sc.f1), sc.f2), (wide[:, ::2], sc.f2),
                 (sc.f1[::-1][::-1], np.asfortranarray(sc.f2))]
     for a, b in variants:
-        assert not (a.flags.c_contiguous and b.flags.c_contiguous) or a is sc.f1
+        assert not (a.flags.c_contiguous and b.flags.c_contiguous)
         e = npoint.solve(a, b)
         assert np.array_equal(e.R, ref.R) and e.cost == ref.cost and e.certified
     e32 = npoint.solve(sc.f1, f32)
     assert e32.certified and rot_err(e32.R, ref.R) < 1e-3  # bearings rounded to float32
+    w = np.linspace(0.5, 2.0, 40)
+    wide_w = np.zeros(80)
+    wide_w[::2] = w
+    weighted = npoint.solve(sc.f1, sc.f2, weights=w)
+    strided = npoint.solve(wide[:, ::2], sc.f2, weights=wide_w[::2])
+    assert np.array_equal(strided.R, weighted.R) and strided.cost == weighted.cost
 
 
 def test_core_options_stay_picklable_after_use():
