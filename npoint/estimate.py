@@ -288,6 +288,16 @@ class Estimate:
             return c[0]  # its verdict, without building the dict
         return bool(c and c.get("certified"))
 
+    @classmethod
+    def _of_fields(cls, fields: dict) -> Estimate:
+        """An estimate holding ``fields`` (field names → values; ``timings`` among them), its
+        other fields at their defaults (read from the class), made without running
+        ``__init__``: the fast path's constructor (assigning all 26 fields cost ~2 µs of a
+        solve with cold caches, docs/notes/speed.md). tests/test_fast.py checks the names."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        return obj
+
     def __getstate__(self) -> dict:
         # pickles carry the certificate's dict (readable without PendingCertificate)
         state = dict(self.__dict__)

@@ -219,9 +219,11 @@ def test_certificate_is_built_on_first_read_and_equals_the_eager_one(tmp_path):
 
 
 def test_estimate_of_the_fast_path_fills_every_field_by_name():
-    """estimate_from_scalars builds the Estimate by position (faster): each field must hold
-    what its name says, with its type (guards the order against a change of the dataclass;
-    n_points differs from n_in_front, and method is a str where path is a Route)."""
+    """estimate_from_scalars builds the Estimate without __init__ (Estimate._of_fields, faster):
+    each field must hold what its name says, with its type, the others their defaults; no key
+    that is not a field; equal to the Estimate built by __init__ from the same values."""
+    import dataclasses
+
     from npoint import core
     from npoint.solver import estimate_from_scalars
 
@@ -245,6 +247,13 @@ def test_estimate_of_the_fast_path_fills_every_field_by_name():
         assert type(got) is type(value), name
         assert (got is value) or np.array_equal(got, value), name
     assert est.__dict__["certificate"] is cert
+    names = {f.name for f in dataclasses.fields(npoint.Estimate)}
+    assert set(vars(est)) <= names and len(vars(est)) == 13
+    for f in dataclasses.fields(npoint.Estimate):
+        if f.name not in vars(est):
+            assert getattr(est, f.name) == f.default, f.name
+    by_init = npoint.Estimate(**{k: getattr(est, k) for k in names})
+    assert repr(by_init) == repr(est)
     by_name = estimate_from_scalars(R, t, E, s, 60, cert, 5e-3, timings, npoint.Route.SDP,
                                     method="sdp", polished=False)
     assert (by_name.method, by_name.polished, by_name.path) == ("sdp", False, npoint.Route.SDP)
