@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
 import json
+import sys
 from dataclasses import asdict, dataclass, field
 from enum import Enum
 from os import PathLike
@@ -120,6 +122,9 @@ class RankTest:
     name: str = "Theorem 2 rank diagnostic (not a proof)"
 
 
+_CORE = __package__ + ".core"
+
+
 class PendingCertificate(tuple):
     """The verdict and multipliers of one problem as the core returned them, turned into the
     certificate dict (:func:`npoint.core.certificate_from`) when ``Estimate.certificate`` is
@@ -163,9 +168,10 @@ class PendingCertificate(tuple):
 
     def build(self) -> dict:
         """The certificate dict (:func:`npoint.core.certificate_from`)."""
-        from .core import certificate_from
-
-        return certificate_from(self[1], self[2].tolist())
+        # npoint.core made this object, so it is loaded: a dict lookup, not an import statement
+        # (whose machinery cost ~8 µs of the first read right after a solve)
+        core = sys.modules.get(_CORE) or importlib.import_module(_CORE)
+        return core.certificate_from(self[1], self[2].tolist())
 
 
 class _CertificateField:
