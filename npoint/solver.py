@@ -287,19 +287,16 @@ def estimate_from_scalars(R: np.ndarray, t: np.ndarray, E: np.ndarray, s, n: int
     Estimate
     """
     stat = s[_PURE]
-    if extra:
-        return Estimate(E=E, R=R, t=t, cost=s[_COST], n_points=n, n_in_front=int(s[_IN_FRONT]),
-                        pure_rotation=stat < prt, pure_rotation_statistic=stat,
-                        cost_before_polish=s[_INITIAL_COST],
-                        local_iterations=int(s[_ITERATIONS]), path=path, certificate=cert,
-                        timings=timings, **extra)
-    # the same without __init__ (the other fields at their defaults): keyword matching and 26
-    # assignments cost ~4–6 µs of a solve with cold caches (docs/notes/speed.md)
-    return Estimate._of_fields({
+    fields = {
         "E": E, "R": R, "t": t, "cost": s[_COST], "n_points": n, "n_in_front": int(s[_IN_FRONT]),
         "pure_rotation": stat < prt, "pure_rotation_statistic": stat,
         "cost_before_polish": s[_INITIAL_COST], "path": path,
-        "local_iterations": int(s[_ITERATIONS]), "certificate": cert, "timings": timings})
+        "local_iterations": int(s[_ITERATIONS]), "certificate": cert, "timings": timings}
+    if extra:
+        return Estimate(**fields, **extra)
+    # without __init__ (the other fields at their defaults): keyword matching and 26
+    # assignments cost ~4–6 µs of a solve with cold caches (docs/notes/speed.md)
+    return Estimate._of_fields(fields)
 
 
 def estimate_from_core(out: core.BatchOutput, b: int, cert: dict | None, prt: float,

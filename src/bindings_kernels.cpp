@@ -28,6 +28,21 @@ using npoint::py::rows3;
 using npoint::py::rows3_pair;
 using npoint::py::vec3;
 
+// row(a, b, i, E) for every row i of (f1, f2), as an (N,) array (the GIL released).
+template <class Row>
+Out per_row(const In<double>& f1, const In<double>& f2, const In<double>& E, Row row) {
+    Index n = 0;
+    const auto [a, b] = rows3_pair(f1, f2, n);
+    const npoint::Mat3 Em = mat3(E, "E");
+    Out out = new_array({size_t(n)});
+    double* po = out.data();
+    {
+        nb::gil_scoped_release release;
+        for (Index i = 0; i < n; ++i) po[i] = row(a, b, i, Em);
+    }
+    return out;
+}
+
 }  // namespace
 
 void register_kernels(nb::module_& m) {
@@ -129,16 +144,10 @@ void register_kernels(nb::module_& m) {
     });
 
     m.def("residuals", [](In<double> f1, In<double> f2, In<double> E) {
-        Index n = 0;
-        const auto [a, b] = rows3_pair(f1, f2, n);
-        const npoint::Mat3 Em = mat3(E, "E");
-        Out r = new_array({size_t(n)});
-        double* pr = r.data();
-        {
-            nb::gil_scoped_release release;
-            for (Index i = 0; i < n; ++i) pr[i] = npoint::residual(a, b, i, Em);
-        }
-        return r;
+        return per_row(f1, f2, E, [](const double* a, const double* b, Index i,
+                                     const npoint::Mat3& Em) {
+            return npoint::residual(a, b, i, Em);
+        });
     });
 
     m.def("gnc_step", [](In<double> f1, In<double> f2, In<double> w, In<double> R, In<double> t,
@@ -173,16 +182,10 @@ void register_kernels(nb::module_& m) {
     });
 
     m.def("sampson_errors", [](In<double> f1, In<double> f2, In<double> E) {
-        Index n = 0;
-        const auto [a, b] = rows3_pair(f1, f2, n);
-        const npoint::Mat3 Em = mat3(E, "E");
-        Out e = new_array({size_t(n)});
-        double* pe = e.data();
-        {
-            nb::gil_scoped_release release;
-            for (Index i = 0; i < n; ++i) pe[i] = std::sqrt(npoint::sampson2(a, b, i, Em));
-        }
-        return e;
+        return per_row(f1, f2, E, [](const double* a, const double* b, Index i,
+                                     const npoint::Mat3& Em) {
+            return std::sqrt(npoint::sampson2(a, b, i, Em));
+        });
     });
 
     m.def("gnc", [](In<double> f1, In<double> f2, nb::object prior_obj, In<double> w_in,
