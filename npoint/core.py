@@ -14,12 +14,13 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import CoreUnavailableError
-from .estimate import PendingCertificate  # noqa: F401  (the type solve's estimates carry)
+from .estimate import FAST_FIELDS, Estimate, PendingCertificate
 from .problem import F64, as_real_array
 from .status import Reason
 
@@ -273,8 +274,10 @@ def engine():
     Ap = np.linalg.pinv(Ma.reshape(len(Ma), 25).T)
     Apinv = np.linalg.pinv(form.A_flat.T)
     c = np.ascontiguousarray
-    return _core.make_engine(c(P[:, :9]), c(N @ Z), We, Wa, Me, Ma, c(Ap), c(Apinv),
-                             c(A), c(form.b.astype(float)), float(form.feasible_norm2))
+    eng = _core.make_engine(c(P[:, :9]), c(N @ Z), We, Wa, Me, Ma, c(Ap), c(Apinv),
+                            c(A), c(form.b.astype(float)), float(form.feasible_norm2))
+    eng.set_result(Estimate, PendingCertificate, time.perf_counter, list(FAST_FIELDS))
+    return eng
 
 
 def _complement(v: np.ndarray) -> np.ndarray:
@@ -425,12 +428,35 @@ def run_one(f1: np.ndarray, f2: np.ndarray, w: np.ndarray | None,
         like a row of ``BatchOutput.s``; ``s[0]`` is the input-error code,
         :func:`raise_for_error`).
     """
-    R0 = t0 = None
-    if init is not None:
-        R0, t0 = (np.ascontiguousarray(as_real_array(v, name))
-                  for v, name in zip(init, ("init R", "init t"), strict=True))
+    R0, t0 = start_arrays(init)
     # the binding converts other float dtypes and layouts to C-contiguous float64 itself
     return engine().solve1(f1, f2, w, R0, t0, options.settings, certify, STARTS[start])
+
+
+def start_arrays(init: tuple[np.ndarray, np.ndarray] | None
+                 ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """A start pose as the core's bindings take it.
+
+    Parameters
+    ----------
+    init : (R0, t0) or None
+        The start pose (its shapes are checked by the bindings).
+
+    Returns
+    -------
+    (R0, t0)
+        C-contiguous float64 arrays, or ``(None, None)`` without ``init``.
+
+    Raises
+    ------
+    TypeError
+        When R0 or t0 is not a real numeric array.
+    """
+    if init is None:
+        return None, None
+    R0, t0 = (np.ascontiguousarray(as_real_array(v, name))
+              for v, name in zip(init, ("init R", "init t"), strict=True))
+    return R0, t0
 
 
 _INPUT_ERRORS = {

@@ -124,6 +124,13 @@ class RankTest:
 
 _CORE = __package__ + ".core"
 
+FAST_FIELDS = ("E", "R", "t", "cost", "n_points", "n_in_front", "pure_rotation",
+               "pure_rotation_statistic", "cost_before_polish", "path", "local_iterations",
+               "certificate", "timings")
+"""The fields of :class:`Estimate` that the core's single-problem binding sets, in the order it
+fills them (``Engine.estimate1`` in src/bindings.cpp builds the estimate of
+:func:`npoint.solve`'s fast route there); the other fields keep their defaults."""
+
 
 class PendingCertificate(tuple):
     """The verdict and multipliers of one problem as the core returned them, turned into the

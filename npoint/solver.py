@@ -180,6 +180,17 @@ def solve(
             and tol_abs is None and tol_rel is TOL_REL and rank_threshold is RANK_THRESHOLD
             and pure_rotation_threshold is PURE_ROTATION_THRESHOLD):
         opts = core.DEFAULT
+        if weights is None and init is None and formulation is None:
+            # float64 (N, 3) arrays go straight to the core, which builds the Estimate;
+            # None: anything else, checked below
+            est = core.engine().estimate1(f1, f2, None, None, None, opts.settings, True, 0,
+                                          PURE_ROTATION_THRESHOLD, Route.FAST, t_start)
+            if type(est) is Estimate and est.certified:
+                return est
+            if est is not None:
+                return _certified_or_escalated(f1, f2, None, est, None, backend,
+                                               rank_threshold, pure_rotation_threshold,
+                                               solver_options, opts, t_start)
     else:
         _check_options(polish, rank_threshold, pure_rotation_threshold, method, certify)
         opts = _core_options(options, tol_rel, tol_abs)
@@ -197,13 +208,24 @@ def solve(
     if formulation is not None:
         formulations.get(formulation)  # a bad name is an error before any solve
     start = None if init is None else check_init(init)
-    est = _run_core(f1, f2, w, start, certify is not False, opts, pure_rotation_threshold,
-                    Route.FAST, t_start)
-    if certify is False or est.certified:
+    if certify is False:
+        return _run_core(f1, f2, w, start, False, opts, pure_rotation_threshold, Route.FAST,
+                         t_start)
+    est = _run_core(f1, f2, w, start, True, opts, pure_rotation_threshold, Route.FAST, t_start)
+    return _certified_or_escalated(f1, f2, w, est, formulation, backend, rank_threshold,
+                                   pure_rotation_threshold, solver_options, opts, t_start)
+
+
+def _certified_or_escalated(f1, f2, w, est, formulation, backend, rank_threshold, prt,
+                            solver_options, opts, t_start) -> Estimate:
+    """``est`` of the fast route when certified, else :func:`_escalate`; ``est`` may be the
+    core's scalars of an input error (``Engine.estimate1``), raised here."""
+    if type(est) is tuple:
+        core.raise_for_error(est)
+    if est.certified:
         return est
     return _escalate(f1, f2, w, est, formulations.get(formulation or "adjugate"), backend,
-                     rank_threshold, pure_rotation_threshold, solver_options or {}, opts,
-                     t_start)
+                     rank_threshold, prt, solver_options or {}, opts, t_start)
 
 
 def check_init(init) -> tuple[np.ndarray, np.ndarray]:
@@ -243,6 +265,17 @@ def check_init(init) -> tuple[np.ndarray, np.ndarray]:
 
 def _run_core(f1, f2, w, start, certify, opts, prt, path, t_start, *, mode="eight-point",
               **extra) -> Estimate:
+    """One problem (f1, f2, w checked by :func:`as_pair`) through the core, as an Estimate
+    (built by the binding, ``Engine.estimate1``, unless ``extra`` fields are given)."""
+    if not extra:
+        R0, t0 = core.start_arrays(start)
+        est = core.engine().estimate1(f1, f2, w, R0, t0, opts.settings, certify,
+                                      core.STARTS[mode], prt, path, t_start)
+        if type(est) is tuple:
+            core.raise_for_error(est)
+        if est is None:  # as_pair's output always passes; a caller's unchecked arrays do not
+            raise TypeError("f1 and f2 must be float64 arrays of one shape (N, 3)")
+        return est
     R, t, E, lam, s = core.run_one(f1, f2, w, start, opts, certify, mode)  # by position: cheaper
     if s[_ERROR]:
         core.raise_for_error(s)

@@ -7,7 +7,9 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include <iterator>
 #include <optional>
+#include <string_view>
 #include <utility>
 
 #define NPOINT_NUMPY_IMPORT  // this translation unit imports NumPy's C API (NB_MODULE below)
@@ -32,14 +34,22 @@ using npoint::py::rows3_pair;
 using npoint::py::vec3;
 
 // Scalar outputs of a solve, one row per problem; SCALARS names the columns.
-const std::vector<std::string> kScalars = {
+constexpr std::string_view kScalarNames[] = {
     "error", "error_row", "scale_exp", "W", "in_front", "pure_rotation", "iterations",
     "gradient_norm", "converged", "initial_cost", "newton_cost", "margin", "min_eig",
     "stationarity", "search", "search_steps", "certified", "reason", "lower", "upper", "cost",
     "gap", "gap_rel", "tol_abs", "tol_rel", "allowed", "floor", "delta", "sigma", "eps_C",
     "eps_Q", "rump_c", "manifold", "attempts"};
 
-constexpr size_t kNumScalars = 34;
+constexpr size_t kNumScalars = std::size(kScalarNames);
+const std::vector<std::string> kScalars(std::begin(kScalarNames), std::end(kScalarNames));
+
+// The column of a scalar (compile time).
+constexpr Py_ssize_t col(std::string_view name) {
+    for (size_t i = 0; i < kNumScalars; ++i)
+        if (kScalarNames[i] == name) return static_cast<Py_ssize_t>(i);
+    throw "no such scalar";
+}
 
 void write_scalars(double* s, const npoint::ProblemResult& r) {
     const auto& v = r.verdict;
@@ -85,17 +95,124 @@ nb::tuple float_tuple(const double* v, size_t n) {
     return nb::steal<nb::tuple>(t);
 }
 
+// Whether `a` and `b` are numpy.ndarrays (not subclasses) of native float64 with one shape
+// (N, 3): the arrays npoint.problem.as_pair passes through unchanged (any memory layout).
+bool plain_rows(PyObject* a, PyObject* b) {
+    if (!PyArray_CheckExact(a) || !PyArray_CheckExact(b)) return false;
+    auto* x = reinterpret_cast<PyArrayObject*>(a);
+    auto* y = reinterpret_cast<PyArrayObject*>(b);
+    for (PyArrayObject* z : {x, y})
+        if (PyArray_TYPE(z) != NPY_FLOAT64 || !PyArray_ISNOTSWAPPED(z) || PyArray_NDIM(z) != 2 ||
+            PyArray_DIM(z, 1) != 3)
+            return false;
+    return PyArray_DIM(x, 0) == PyArray_DIM(y, 0);
+}
+
+// The Python objects Engine.estimate1 builds its result from (Engine.set_result, once).
+struct ResultTypes {
+    nb::object estimate;  // npoint.Estimate
+    nb::object pending;   // npoint.estimate.PendingCertificate: a tuple subclass
+    nb::object clock;     // time.perf_counter
+    nb::object total;     // "total", the key of timings
+    std::vector<nb::object> keys;  // the fields of kEstimateFields, interned
+};
+
+// The fields Engine.estimate1 sets, in the order of its values (npoint.estimate.FAST_FIELDS
+// passes these names; the other fields keep the class's defaults).
+constexpr size_t kEstimateFields = 13;
+
+// A new reference, or the Python error raised.
+nb::object checked(PyObject* o) {
+    if (!o) throw nb::python_error();
+    return nb::steal(o);
+}
+
 class Engine {
   public:
     npoint::AdjugateConstants c;
+    ResultTypes types;
 
-    // One problem, the lean path of npoint.solve: (R, t, E, λ · 2^scale_exp as a tuple, the
-    // scalars of kScalars as a tuple).
+    // One problem, the lean path of npoint.solve: (R, t, E, λ · 2^scale_exp as a (23,) array,
+    // the scalars of kScalars as a tuple).
     nb::tuple solve1(nb::handle f1_obj, nb::handle f2_obj, nb::object w_obj, nb::object R0_obj,
                      nb::object t0_obj, const npoint::SolveOptions& settings, bool certify,
                      int start) {
-        const F64Array f1(f1_obj), f2(f2_obj);
         Index n = 0;
+        const npoint::ProblemResult r =
+            run(f1_obj, f2_obj, w_obj, R0_obj, t0_obj, settings, certify, start, n);
+        auto [R, t, E, lam] = pose_arrays(r);
+        return nb::make_tuple(R, t, E, lam, scalars(r));
+    }
+
+    // The same problem as an npoint.Estimate, built here (its Python construction cost ~10 µs
+    // of a solve with cold caches, docs/notes/speed.md): the 13 fields of
+    // npoint.estimate.FAST_FIELDS, the certificate a PendingCertificate (None without
+    // `certify`), timings {"total": clock() − t_start}. Returns the scalars tuple instead when
+    // the core reports an input error (npoint.core.raise_for_error names it), and None unless
+    // f1 and f2 are float64 numpy.ndarrays of one shape (N, 3) (the caller checks them then).
+    nb::object estimate1(nb::handle f1_obj, nb::handle f2_obj, nb::object w_obj,
+                         nb::object R0_obj, nb::object t0_obj,
+                         const npoint::SolveOptions& settings, bool certify, int start,
+                         double prt, nb::handle path, double t_start) {
+        if (!plain_rows(f1_obj.ptr(), f2_obj.ptr())) return nb::none();
+        require(types.estimate.is_valid(), "Engine.set_result was not called");
+        Index n = 0;
+        const npoint::ProblemResult r =
+            run(f1_obj, f2_obj, w_obj, R0_obj, t0_obj, settings, certify, start, n);
+        nb::tuple s = scalars(r);
+        if (r.error != npoint::InputError::none) return std::move(s);
+        auto [R, t, E, lam] = pose_arrays(r);
+        nb::object cert = nb::none();
+        if (certify) {
+            auto* pt = reinterpret_cast<PyTypeObject*>(types.pending.ptr());
+            PyObject* p = pt->tp_alloc(pt, 3);  // as tuple.__new__ makes a subclass instance
+            if (!p) throw nb::python_error();
+            PyObject* verdict = r.verdict.certified ? Py_True : Py_False;
+            PyObject* items[3] = {verdict, s.ptr(), lam.ptr()};
+            for (Py_ssize_t i = 0; i < 3; ++i) {
+                Py_INCREF(items[i]);
+                PyTuple_SET_ITEM(p, i, items[i]);
+            }
+            cert = nb::steal(p);
+        }
+        PyObject* sp = s.ptr();
+        const nb::object values[kEstimateFields] = {
+            E, R, t, nb::borrow(PyTuple_GET_ITEM(sp, col("cost"))),
+            checked(PyLong_FromSsize_t(static_cast<Py_ssize_t>(n))),
+            checked(PyLong_FromSsize_t(static_cast<Py_ssize_t>(r.in_front))),
+            nb::bool_(r.pure_rotation < prt), nb::borrow(PyTuple_GET_ITEM(sp, col("pure_rotation"))),
+            nb::borrow(PyTuple_GET_ITEM(sp, col("initial_cost"))), nb::borrow(path),
+            checked(PyLong_FromLong(r.newton.iterations)), cert, timings(t_start)};
+        nb::object fields = checked(PyDict_New());
+        for (size_t i = 0; i < kEstimateFields; ++i)
+            if (PyDict_SetItem(fields.ptr(), types.keys[i].ptr(), values[i].ptr()) < 0)
+                throw nb::python_error();
+        auto* et = reinterpret_cast<PyTypeObject*>(types.estimate.ptr());
+        nb::object est = checked(et->tp_alloc(et, 0));  // as object.__new__(Estimate)
+        if (PyObject_GenericSetDict(est.ptr(), fields.ptr(), nullptr) < 0) throw nb::python_error();
+        return est;
+    }
+
+    void set_result(nb::type_object estimate, nb::type_object pending, nb::object clock,
+                    const std::vector<std::string>& fields) {
+        require(fields.size() == kEstimateFields, "set_result takes the 13 fields of FAST_FIELDS");
+        require(PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(pending.ptr()), &PyTuple_Type),
+                "the pending certificate type must be a tuple subclass");
+        types.estimate = estimate;
+        types.pending = pending;
+        types.clock = clock;
+        types.total = checked(PyUnicode_InternFromString("total"));
+        types.keys.clear();
+        for (const std::string& f : fields)
+            types.keys.push_back(checked(PyUnicode_InternFromString(f.c_str())));
+    }
+
+  private:
+    npoint::ProblemResult run(nb::handle f1_obj, nb::handle f2_obj, const nb::object& w_obj,
+                              const nb::object& R0_obj, const nb::object& t0_obj,
+                              const npoint::SolveOptions& settings, bool certify, int start,
+                              Index& n) {
+        const F64Array f1(f1_obj), f2(f2_obj);
         const auto [a, b] = rows3_pair(f1, f2, n);
         std::optional<F64Array> w_arr;
         if (!w_obj.is_none()) {
@@ -115,25 +232,39 @@ class Engine {
             t0 = vec3(nb::cast<In<double>>(t0_obj), "t0");
             opt.start = npoint::Start::given;
         }
-        npoint::ProblemResult r;
-        {
-            nb::gil_scoped_release release;
-            npoint::Workspace ws;
-            r = npoint::solve_one(c, a, b, w, n, given ? &R0 : nullptr, given ? &t0 : nullptr,
-                                  opt, ws);
-        }
-        Out R = new_array({3, 3}), t = new_array({3}), E = new_array({3, 3});
+        nb::gil_scoped_release release;
+        npoint::Workspace ws;
+        return npoint::solve_one(c, a, b, w, n, given ? &R0 : nullptr, given ? &t0 : nullptr,
+                                 opt, ws);
+    }
+
+    static std::tuple<Out, Out, Out, Out> pose_arrays(const npoint::ProblemResult& r) {
+        Out R = new_array({3, 3}), t = new_array({3}), E = new_array({3, 3}), lam = new_array({23});
         Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R.data()) = r.R;
         Eigen::Map<npoint::Vec3>(t.data()) = r.t;
         Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(E.data()) =
             npoint::skew(r.t) * r.R;
-        double s[kNumScalars];
-        write_scalars(s, r);
-        Out lam = new_array({23});
         Eigen::Map<npoint::Vec23>(lam.data()) = r.mult.lam * std::ldexp(1.0, r.scale_exp);
-        return nb::make_tuple(R, t, E, lam, float_tuple(s, kNumScalars));
+        return {R, t, E, lam};
     }
 
+    static nb::tuple scalars(const npoint::ProblemResult& r) {
+        double s[kNumScalars];
+        write_scalars(s, r);
+        return float_tuple(s, kNumScalars);
+    }
+
+    nb::object timings(double t_start) const {
+        const nb::object now = checked(PyObject_CallNoArgs(types.clock.ptr()));
+        const double t = PyFloat_AsDouble(now.ptr());
+        if (t == -1.0 && PyErr_Occurred()) throw nb::python_error();
+        nb::object d = checked(PyDict_New());
+        const nb::object total = checked(PyFloat_FromDouble(t - t_start));
+        if (PyDict_SetItem(d.ptr(), types.total.ptr(), total.ptr()) < 0) throw nb::python_error();
+        return d;
+    }
+
+  public:
     nb::tuple solve(In<double> f1, In<double> f2, nb::object w_obj, In<int64_t> offsets,
                     nb::object R0_obj, nb::object t0_obj, nb::object init_obj,
                     const npoint::SolveOptions& settings, bool certify, int start, int threads) {
@@ -239,6 +370,11 @@ NB_MODULE(_core, m) {
     nb::class_<Engine>(m, "Engine")
         .def("solve1", &Engine::solve1, "f1"_a, "f2"_a, "w"_a.none(), "R0"_a.none(),
              "t0"_a.none(), "settings"_a, "certify"_a, "start"_a)
+        .def("estimate1", &Engine::estimate1, "f1"_a, "f2"_a, "w"_a.none(), "R0"_a.none(),
+             "t0"_a.none(), "settings"_a, "certify"_a, "start"_a, "prt"_a, "path"_a,
+             "t_start"_a)
+        .def("set_result", &Engine::set_result, "estimate"_a, "pending"_a, "clock"_a,
+             "fields"_a)
         .def("solve", &Engine::solve, "f1"_a, "f2"_a, "w"_a.none(), "offsets"_a, "R0"_a.none(),
              "t0"_a.none(), "has_init"_a.none(), "settings"_a, "certify"_a, "start"_a,
              "threads"_a);

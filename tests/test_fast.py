@@ -259,6 +259,131 @@ def test_estimate_of_the_fast_path_fills_every_field_by_name():
     assert (by_name.method, by_name.polished, by_name.path) == ("sdp", False, npoint.Route.SDP)
 
 
+class _Subclass(np.ndarray):
+    """An ndarray subclass: as_pair converts it to a plain array."""
+
+
+def _python_built(f1, f2, w=None, init=None, certify=True, prt=5e-3, path=npoint.Route.FAST,
+                  options=core.DEFAULT):
+    """The estimate of one core run built in Python (core.run_one + estimate_from_scalars):
+    the independent construction the binding's Engine.estimate1 must reproduce."""
+    from npoint.solver import estimate_from_scalars
+
+    R, t, E, lam, s = core.run_one(f1, f2, w, init, options, certify)
+    cert = core.PendingCertificate.of(s, lam) if certify else None
+    return estimate_from_scalars(R, t, E, s, len(f1), cert, prt, {"total": 0.0}, path)
+
+
+def test_estimate_built_by_the_binding_equals_the_python_built_one():
+    """npoint.solve's estimate is made by the binding (Engine.estimate1): exactly the fields of
+    FAST_FIELDS, each of the type and value the Python construction gives (the others at
+    their defaults), for the plain call, weights, a start pose, no certificate, other tolerances
+    and inputs that as_pair converts first (lists, float32, big-endian, a subclass)."""
+    import dataclasses
+    import time
+
+    from npoint.estimate import FAST_FIELDS
+
+    sc = npoint.make_scene(50, 0.5, seed=3, fov_deg=60.0)
+    w = np.linspace(0.5, 2.0, 50)
+    opts = core.DEFAULT.with_tolerances(1e-9, None)
+    calls = [
+        ({}, {}), ({"weights": w}, {"w": w}),
+        ({"init": (sc.R, sc.t)}, {"init": npoint.solver.check_init((sc.R, sc.t))}),
+        ({"certify": False}, {"certify": False}),
+        ({"tol_rel": 1e-9, "pure_rotation_threshold": 0.5}, {"options": opts, "prt": 0.5})]
+    for kw, ref_kw in calls:
+        t0 = time.perf_counter()
+        est = npoint.solve(sc.f1, sc.f2, **kw)
+        elapsed = time.perf_counter() - t0
+        ref = _python_built(sc.f1, sc.f2, **ref_kw)
+        assert tuple(vars(est)) == FAST_FIELDS, kw
+        for name in FAST_FIELDS:
+            got, want = est.__dict__[name], ref.__dict__[name]
+            assert type(got) is type(want), (kw, name)
+            if name == "timings":
+                assert list(got) == ["total"] and 0.0 < got["total"] <= elapsed
+            elif name == "certificate" and want is not None:
+                assert got[:2] == want[:2] and np.array_equal(got[2], want[2])
+                assert type(got[2]) is np.ndarray and got[2].shape == (23,)
+            else:
+                assert (got is want) or np.array_equal(got, want), (kw, name)
+        for f in dataclasses.fields(npoint.Estimate):
+            if f.name not in FAST_FIELDS:
+                assert getattr(est, f.name) == f.default, f.name
+        assert repr(npoint.Estimate(**{f.name: getattr(est, f.name)
+                                       for f in dataclasses.fields(est)})) == repr(est)
+    plain = npoint.solve(sc.f1, sc.f2)
+    big_endian = sc.f1.astype(">f8")
+    for a, b in ((sc.f1.tolist(), sc.f2), (big_endian, sc.f2),
+                 (sc.f1, sc.f2.view(_Subclass)),
+                 (sc.f1.astype(np.float32), sc.f2)):
+        other = npoint.solve(a, b)
+        assert tuple(vars(other)) == FAST_FIELDS
+        if np.asarray(a).dtype != np.float32:
+            assert np.array_equal(other.R, plain.R) and other.cost == plain.cost
+
+
+def test_binding_estimate_refuses_what_it_cannot_take():
+    """Engine.estimate1 takes only float64 (N, 3) ndarrays of one shape (None otherwise: the
+    caller checks), returns the scalars of an input error, and its result types are checked
+    when they are set."""
+    import time
+
+    from npoint.estimate import FAST_FIELDS, Estimate, PendingCertificate
+
+    eng = core.engine()
+    sc = npoint.make_scene(20, 0.5, seed=0)
+    args = (None, None, None, core.DEFAULT.settings, True, 0, 5e-3, npoint.Route.FAST, 0.0)
+    for a, b in ((sc.f1, sc.f2[:19]), (sc.f1.tolist(), sc.f2), (sc.f1[:, :2], sc.f2[:, :2]),
+                 (sc.f1.astype(np.float32), sc.f2), (sc.f1.astype(">f8"), sc.f2),
+                 (sc.f1.ravel(), sc.f2.ravel()), (sc.f1.view(_Subclass), sc.f2)):
+        assert eng.estimate1(a, b, *args) is None
+    bad = sc.f1.copy()
+    bad[4] = 0.0
+    s = eng.estimate1(bad, sc.f2, *args)
+    assert type(s) is tuple and s[core.COL["error"]] == 2 and s[core.COL["error_row"]] == 4
+    with pytest.raises(ValueError, match="f1 row 4 is a zero vector"):
+        npoint.solve(bad, sc.f2)
+    fresh = core.engine.__wrapped__()
+    with pytest.raises(ValueError, match="13 fields"):
+        fresh.set_result(Estimate, PendingCertificate, time.perf_counter, list(FAST_FIELDS[:-1]))
+    with pytest.raises(ValueError, match="tuple subclass"):
+        fresh.set_result(Estimate, dict, time.perf_counter, list(FAST_FIELDS))
+
+
+def test_solve_errors_are_the_same_on_the_plain_and_the_checked_path():
+    """A bad problem gives the same error whether npoint.solve sends it straight to the
+    binding (default settings) or checks it in Python first (any non-default setting)."""
+    sc = npoint.make_scene(20, 0.5, seed=1)
+    nan = sc.f2.copy()
+    nan[7, 1] = np.nan
+    cases = [(sc.f1[:5], sc.f2[:5]), (sc.f1, nan), (sc.f1, sc.f2[:10]), (sc.f1[:, :2], sc.f2),
+             (sc.f1 * 1j, sc.f2), (sc.f1.ravel(), sc.f2), ("abc", sc.f2)]
+    for a, b in cases:
+        errors = []
+        for kw in ({}, {"tol_rel": npoint.solver.TOL_REL * 1.0}):
+            with pytest.raises((TypeError, ValueError)) as info:
+                npoint.solve(a, b, **kw)
+            errors.append((type(info.value), str(info.value)))
+        assert errors[0] == errors[1], errors
+
+
+def test_solve_from_several_python_threads_equals_serial():
+    """npoint.solve releases the GIL in the core: concurrent calls from threads give the
+    serial results (nothing of one call leaks into another)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scenes = [npoint.make_scene(60 + 7 * k, 0.5, seed=k) for k in range(16)]
+    serial = [npoint.solve(s.f1, s.f2) for s in scenes]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(lambda s: npoint.solve(s.f1, s.f2), scenes * 3))
+    for k, est in enumerate(threaded):
+        ref = serial[k % len(scenes)]
+        assert est.n_points == ref.n_points and np.array_equal(est.R, ref.R)
+        assert est.cost == ref.cost and est.certificate == ref.certificate
+
+
 def test_core_output_arrays_are_plain_owned_numpy_arrays():
     """The core makes its output arrays with NumPy's C API: C-contiguous, owning and writeable
     arrays of the right dtype and shape, independent between calls."""
