@@ -2,6 +2,7 @@
 #pragma once
 
 #include "common.hpp"
+#include "simd.hpp"
 
 #include <array>
 
@@ -41,40 +42,48 @@ inline int pair_index(int p, int r) {
     return idx[p][r];
 }
 
-inline void factors(const double* f1, const double* f2, const double* w, Index i, double* A,
-                    double* B) {
-    const double* a = f1 + 3 * i;
-    const double* b = f2 + 3 * i;
-    const double wi = w ? w[i] : 1.0;
-    for (int j = 0; j < 6; ++j) {
-        A[j] = wi * (a[kPairs[j][0]] * a[kPairs[j][1]]);
-        B[j] = b[kPairs[j][0]] * b[kPairs[j][1]];
+// Rows lo…hi−1 into acc[j][l] = Σ wᵢ Aⱼ(aᵢ) B_l(bᵢ) (Aⱼ = aₚaᵣ, B_l = b_q b_s for the pairs of
+// kPairs), added in row order (recursive summation). Each row adds Aⱼ·(B₀…B₅) to row j of acc,
+// two columns per vector lane: the scalar sums, faster.
+template <bool Weighted>
+inline void leaf_rows(const double* f1, const double* f2, const double* w, Index lo, Index hi,
+                      double (&acc)[6][6]) {
+    using simd::v2d;
+    v2d s[6][3];
+    for (int j = 0; j < 6; ++j)
+        for (int l = 0; l < 3; ++l) s[j][l] = v2d{acc[j][2 * l], acc[j][2 * l + 1]};
+    for (Index i = lo; i < hi; ++i) {
+        const double* a = f1 + 3 * i;
+        const double* b = f2 + 3 * i;
+        const v2d B[3] = {{b[0] * b[0], b[0] * b[1]}, {b[0] * b[2], b[1] * b[1]},
+                          {b[1] * b[2], b[2] * b[2]}};
+        double A[6];
+        for (int j = 0; j < 6; ++j) {
+            A[j] = a[kPairs[j][0]] * a[kPairs[j][1]];
+            if constexpr (Weighted) A[j] = w[i] * A[j];
+        }
+        for (int j = 0; j < 6; ++j) {
+            const v2d aj = {A[j], A[j]};
+            for (int l = 0; l < 3; ++l) s[j][l] += aj * B[l];
+        }
     }
+    for (int j = 0; j < 6; ++j)
+        for (int l = 0; l < 3; ++l) {
+            acc[j][2 * l] = s[j][l][0];
+            acc[j][2 * l + 1] = s[j][l][1];
+        }
 }
 
 inline void leaf(const double* f1, const double* f2, const double* w, Index lo, Index hi,
                  Acc& s) {
     double acc[6][6] = {{0.0}}, W = 0.0;
-    Index i = lo;
-    // four rows per sweep over the accumulators, added in row order: the same recursive sum
-    for (; i + 4 <= hi; i += 4) {
-        double A[4][6], B[4][6];
-        for (int r = 0; r < 4; ++r) factors(f1, f2, w, i + r, A[r], B[r]);
-        for (int j = 0; j < 6; ++j)
-            for (int l = 0; l < 6; ++l)
-                acc[j][l] = (((acc[j][l] + A[0][j] * B[0][l]) + A[1][j] * B[1][l]) +
-                             A[2][j] * B[2][l]) + A[3][j] * B[3][l];
-    }
-    for (; i < hi; ++i) {
-        double A[6], B[6];
-        factors(f1, f2, w, i, A, B);
-        for (int j = 0; j < 6; ++j)
-            for (int l = 0; l < 6; ++l) acc[j][l] += A[j] * B[l];
-    }
-    if (w)
+    if (w) {
+        leaf_rows<true>(f1, f2, w, lo, hi, acc);
         for (Index k = lo; k < hi; ++k) W += w[k];
-    else
+    } else {
+        leaf_rows<false>(f1, f2, w, lo, hi, acc);  // wᵢ = 1: the products are the same
         W = static_cast<double>(hi - lo);
+    }
     int c = 0;
     for (int u = 0; u < 9; ++u)
         for (int v = u; v < 9; ++v)  // u = 3p + q, v = 3r + s

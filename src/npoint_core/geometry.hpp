@@ -2,6 +2,9 @@
 #pragma once
 
 #include "linalg.hpp"
+#include "simd.hpp"
+
+#include <type_traits>
 
 namespace npoint {
 
@@ -75,29 +78,85 @@ struct Cheirality {
     Index in_front = 0;
 };
 
+namespace detail {
+
+// Row i of f (as a scalar) or rows i, i + 1 (as two lanes) for the row passes below: every row
+// is computed by the same expressions, in a lane or alone.
+template <class T>
+inline T component(const double* f, Index i, int k);
+template <>
+inline double component<double>(const double* f, Index i, int k) { return f[3 * i + k]; }
+template <>
+inline simd::v2d component<simd::v2d>(const double* f, Index i, int k) {
+    return simd::pair(f, i, k);
+}
+
+// x = f1ᵢ and g = R f2ᵢ (each entry a 3-term sum in index order, as Eigen's product).
+template <class T>
+struct RowPair {
+    T x[3], g[3];
+    RowPair(const double* f1, const double* f2, Index i, const Mat3& R) {
+        const T y[3] = {component<T>(f2, i, 0), component<T>(f2, i, 1), component<T>(f2, i, 2)};
+        for (int k = 0; k < 3; ++k) {
+            x[k] = component<T>(f1, i, k);
+            g[k] = (R(k, 0) * y[0] + R(k, 1) * y[1]) + R(k, 2) * y[2];
+        }
+    }
+};
+
+template <class T>
+inline T dot3(const T (&a)[3], const T (&b)[3]) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; }
+template <class T>
+inline T dot3(const T (&a)[3], const Vec3& b) { return (a[0] * b(0) + a[1] * b(1)) + a[2] * b(2); }
+
+inline Index as_count(bool b) { return b; }
+inline simd::v2l as_count(simd::v2l mask) { return -mask; }  // −1 / 0 lanes → 1 / 0
+
+// The four cheirality counts of the rows of `r` (choose_cheirality) added to `count`.
+template <class T, class C>
+inline void add_cheirality_counts(const RowPair<T>& r, const Vec3& t, C (&count)[4]) {
+    const T a = dot3(r.x, r.x), cc = dot3(r.g, r.g), p = dot3(r.x, t), q = dot3(r.g, t);
+    const T xg = dot3(r.x, r.g);
+    const T bs[2] = {xg, 2.0 * p * q - xg};
+    for (int k = 0; k < 2; ++k) {
+        const T b = bs[k];
+        const auto ok = a * cc - b * b > 1e-12;  // parallel rays: in front for neither
+        const T d1 = cc * p - b * q, d2 = b * p - a * q;  // depths × det
+        // branch-free counts (the signs are unpredictable at three of the four poses)
+        count[2 * k] += as_count(ok & (d1 > 0.0) & (d2 > 0.0));
+        count[2 * k + 1] += as_count(ok & (d1 < 0.0) & (d2 < 0.0));
+    }
+}
+
+// ‖f1ᵢ × R f2ᵢ‖ of the rows of `r`.
+template <class T>
+inline T parallax_sine(const RowPair<T>& r) {
+    const T c0 = r.x[1] * r.g[2] - r.x[2] * r.g[1];
+    const T c1 = r.x[2] * r.g[0] - r.x[0] * r.g[2];
+    const T c2 = r.x[0] * r.g[1] - r.x[1] * r.g[0];
+    const T s = (c0 * c0 + c1 * c1) + c2 * c2;
+    if constexpr (std::is_same_v<T, double>) return std::sqrt(s);
+    else return T{std::sqrt(s[0]), std::sqrt(s[1])};
+}
+
+}  // namespace detail
+
 // Step 6 of Algorithm 1 for the pose (R, t): of the four (R', t') with [t']×R' = ±[t]×R —
 // (R, ±t), ((2ttᵀ − I)R, ±t) — the one with most points in front of both cameras (first
 // in that order on ties). The twisted pair is formed from R directly, without an SVD, and all
-// four are counted in one pass: for unit t the twisted ray g' = (2ttᵀ − I)g of g = R f2ᵢ has
-// ‖g'‖ = ‖g‖, tᵀg' = tᵀg and xᵀg' = 2(xᵀt)(tᵀg) − xᵀg, so only xᵀg' changes.
+// four are counted in one pass (two rows per step): for unit t the twisted ray g' = (2ttᵀ − I)g
+// of g = R f2ᵢ has ‖g'‖ = ‖g‖, tᵀg' = tᵀg and xᵀg' = 2(xᵀt)(tᵀg) − xᵀg, so only xᵀg' changes.
 inline Cheirality choose_cheirality(const double* f1, const double* f2, Index n, const Mat3& R,
                                     Vec3 t) {
+    using simd::v2l;
     t /= t.norm();
-    Index count[4] = {0, 0, 0, 0};  // (R, t), (R, −t), (HR, t), (HR, −t)
-    for (Index i = 0; i < n; ++i) {
-        const Vec3 x(f1[3 * i], f1[3 * i + 1], f1[3 * i + 2]);
-        const Vec3 g = R * Vec3(f2[3 * i], f2[3 * i + 1], f2[3 * i + 2]);
-        const double a = x.squaredNorm(), cc = g.squaredNorm(), p = x.dot(t), q = g.dot(t);
-        const double bs[2] = {x.dot(g), 2.0 * p * q - x.dot(g)};
-        for (int k = 0; k < 2; ++k) {
-            const double b = bs[k];
-            const bool ok = a * cc - b * b > 1e-12;  // parallel rays: in front for neither
-            const double d1 = cc * p - b * q, d2 = b * p - a * q;  // depths × det
-            // branch-free counts (the signs are unpredictable at three of the four poses)
-            count[2 * k] += ok & (d1 > 0.0) & (d2 > 0.0);
-            count[2 * k + 1] += ok & (d1 < 0.0) & (d2 < 0.0);
-        }
-    }
+    v2l lanes[4] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};  // (R, t), (R, −t), (HR, t), (HR, −t)
+    Index i = 0;
+    for (; i + 2 <= n; i += 2)
+        detail::add_cheirality_counts(detail::RowPair<simd::v2d>(f1, f2, i, R), t, lanes);
+    Index count[4];
+    for (int k = 0; k < 4; ++k) count[k] = simd::sum(lanes[k]);
+    if (i < n) detail::add_cheirality_counts(detail::RowPair<double>(f1, f2, i, R), t, count);
     int best = 0;
     for (int k = 1; k < 4; ++k)
         if (count[k] > count[best]) best = k;
@@ -105,15 +164,15 @@ inline Cheirality choose_cheirality(const double* f1, const double* f2, Index n,
     return {best < 2 ? R : Mat3(H * R), best % 2 == 0 ? t : Vec3(-t), count[best]};
 }
 
-// Mean of ‖f1ᵢ × R f2ᵢ‖ (§4.1, §7.2.3; Kneip & Lynen's pure-rotation statistic).
+// Mean of ‖f1ᵢ × R f2ᵢ‖ (§4.1, §7.2.3; Kneip & Lynen's pure-rotation statistic): the even and
+// the odd rows summed in two lanes.
 inline double pure_rotation_statistic(const double* f1, const double* f2, Index n,
                                       const Mat3& R) {
-    double s = 0.0;
-    for (Index i = 0; i < n; ++i) {
-        const Vec3 x(f1[3 * i], f1[3 * i + 1], f1[3 * i + 2]);
-        const Vec3 g = R * Vec3(f2[3 * i], f2[3 * i + 1], f2[3 * i + 2]);
-        s += x.cross(g).norm();
-    }
+    simd::v2d lanes = {0.0, 0.0};
+    Index i = 0;
+    for (; i + 2 <= n; i += 2) lanes += detail::parallax_sine(detail::RowPair<simd::v2d>(f1, f2, i, R));
+    double s = simd::sum(lanes);
+    if (i < n) s += detail::parallax_sine(detail::RowPair<double>(f1, f2, i, R));
     return n > 0 ? s / static_cast<double>(n) : 0.0;
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "common.hpp"
+#include "simd.hpp"
 
 #include <cmath>
 #include <vector>
@@ -60,7 +61,15 @@ inline BadRow unit_rows(const double* f, Index n, double* out) {
 // rows unit_rows keeps as they are), else at `buf`, filled by unit_rows.
 inline BadRow unit_rows_view(const double* f, Index n, std::vector<double>& buf,
                              const double*& out) {
+    using simd::v2d;
     Index i = 0;
+    const v2d slack = {kUnitSlack, kUnitSlack};
+    for (; i + 2 <= n; i += 2) {  // two rows per step, as the scalar loop below computes them
+        const v2d x = simd::pair(f, i, 0), y = simd::pair(f, i, 1), z = simd::pair(f, i, 2);
+        const v2d d = ((x * x + y * y) + z * z) - 1.0;
+        const simd::v2l ok = (d <= slack) & (d >= -slack);  // false for NaN
+        if (!(ok[0] && ok[1])) break;
+    }
     for (; i < n; ++i) {
         const double* a = f + 3 * i;
         const double s = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
