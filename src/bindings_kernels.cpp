@@ -296,6 +296,13 @@ void register_kernels(nb::module_& m) {
         return nb::make_tuple(ok, lmin);
     });
 
+    m.def("min_eigenvalue_small", [](In<double> S) {
+        // λ_min of a symmetric n×n S, n ≤ 8, by the cyclic Jacobi method (linalg.hpp)
+        require(S.ndim() == 2 && S.shape(0) == S.shape(1) && S.shape(0) >= 1 && S.shape(0) <= 8,
+                "S must be square, 1×1 to 8×8");
+        return npoint::min_eigenvalue_small(S.data(), static_cast<int>(S.shape(0)));
+    });
+
     m.def("refine", [](In<double> C, In<double> R, In<double> t, int max_iter, double grad_tol,
                        int max_retries) {
         const npoint::Mat9 Cm = mat9(C, "C");

@@ -17,6 +17,54 @@ double min_eigenvalue(const Eigen::MatrixXd& S) {
     return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S, Eigen::EigenvaluesOnly).eigenvalues()(0);
 }
 
+double min_eigenvalue_small(const double* a_in, int n) {
+    double big = 0.0;
+    for (int i = 0; i < n * n; ++i) big = std::max(big, std::fabs(a_in[i]));
+    if (!std::isfinite(big)) return std::numeric_limits<double>::quiet_NaN();  // also NaN
+    if (big == 0.0) return 0.0;
+    const int e = std::ilogb(big);  // work on A / 2^e (exact): no over- or underflow
+    double a[8][8];
+    double norm2 = 0.0;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            a[i][j] = std::scalbn(a_in[n * i + j], -e);
+            norm2 += a[i][j] * a[i][j];
+        }
+    const double tol2 = norm2 * (kU * kU);  // converged: ‖off(A)‖_F ≤ u‖A‖_F
+    for (int sweep = 0; sweep < 60; ++sweep) {
+        double off2 = 0.0;
+        for (int p = 0; p < n; ++p)
+            for (int q = p + 1; q < n; ++q) off2 += a[p][q] * a[p][q];
+        if (!(2.0 * off2 > tol2)) break;
+        for (int p = 0; p < n; ++p)
+            for (int q = p + 1; q < n; ++q) {
+                const double apq = a[p][q];
+                if (apq == 0.0) continue;
+                // the rotation that zeroes a[p][q]: t = tan θ, the smaller root of
+                // t² + 2τt − 1 = 0 (τ = (a_qq − a_pp) / (2 a_pq)), without overflow
+                const double tau = (a[q][q] - a[p][p]) / (2.0 * apq);
+                const double t = std::fabs(tau) > 1e150
+                                     ? 0.5 / tau
+                                     : std::copysign(1.0, tau) /
+                                           (std::fabs(tau) + std::sqrt(1.0 + tau * tau));
+                const double c = 1.0 / std::sqrt(1.0 + t * t), s = t * c;
+                for (int k = 0; k < n; ++k) {
+                    const double akp = a[k][p], akq = a[k][q];
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for (int k = 0; k < n; ++k) {
+                    const double apk = a[p][k], aqk = a[q][k];
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+            }
+    }
+    double m = a[0][0];
+    for (int i = 1; i < n; ++i) m = std::min(m, a[i][i]);
+    return std::scalbn(m, e);
+}
+
 Eigen::VectorXd lu_solve(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
     return A.partialPivLu().solve(b);
 }

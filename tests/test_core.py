@@ -181,6 +181,37 @@ def test_min_eig_estimate_is_from_above_and_close():
     assert not ok
 
 
+def test_jacobi_min_eigenvalue_matches_numpy():
+    """λ_min of the small symmetric matrices the searches probe (cyclic Jacobi, linalg.hpp)
+    against LAPACK (numpy.linalg.eigvalsh): within 10·n·u·‖S‖_F for random, widely scaled,
+    integer-spectrum (repeated eigenvalues) and nearly diagonal matrices of sizes 1 to 8; exact
+    for zero and diagonal ones; NaN for non-finite input."""
+    rng = np.random.default_rng(4)
+    u = 2.0**-53
+    for n in range(1, 9):
+        for k in range(400):
+            A = rng.normal(size=(n, n))
+            A = A + A.T
+            if k % 4 == 1:
+                A *= 10.0 ** rng.uniform(-150, 150)
+            elif k % 4 == 2:
+                Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+                A = Q @ np.diag(np.round(rng.normal(size=n))) @ Q.T
+                A = 0.5 * (A + A.T)
+            elif k % 4 == 3:
+                A = np.diag(rng.normal(size=n)) + 1e-9 * A
+            got = _core.min_eigenvalue_small(np.ascontiguousarray(A))
+            ref = np.linalg.eigvalsh(A)[0]
+            assert abs(got - ref) <= 10 * n * u * np.linalg.norm(A), (n, k)
+    assert _core.min_eigenvalue_small(np.zeros((5, 5))) == 0.0
+    assert _core.min_eigenvalue_small(np.diag([3.0, -1.0, 2.0])) == -1.0
+    assert _core.min_eigenvalue_small(np.array([[5e-324]])) == 5e-324
+    assert np.isnan(_core.min_eigenvalue_small(np.array([[np.nan, 0.0], [0.0, 1.0]])))
+    assert np.isnan(_core.min_eigenvalue_small(np.diag([np.inf, 1.0])))
+    with pytest.raises(ValueError, match="square"):
+        _core.min_eigenvalue_small(np.eye(9))
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_newton_gradient_and_hessian_match_finite_differences(seed):
     """g and H of the Newton step against central differences of the pulled-back cost
@@ -262,6 +293,34 @@ def test_cheirality_and_statistic_match_numpy():
     assert est.n_in_front == refgeo.best_in_front(est.E, p.f1, p.f2)
     assert est.pure_rotation_statistic == pytest.approx(
         refgeo.pure_rotation_statistic(p.f1, p.f2, est.R), rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [8, 9, 10, 11, 31])
+def test_row_passes_in_pairs_and_the_odd_row(n):
+    """The row passes take two rows per step (src/npoint_core/simd.hpp) and an odd last row
+    alone: C, the cheirality counts of all four poses and the statistic against numpy for even
+    and odd N; a non-unit or NaN row is found in either lane and in the last row."""
+    sc = npoint.make_scene(n, 0.5, seed=n, fov_deg=90.0)
+    p = Problem.from_bearings(sc.f1, sc.f2)
+    C, _, bound = core.data_matrix(p.f1, p.f2)
+    assert np.abs(C - refgeo.data_matrix(p.f1, p.f2)).max() <= bound
+    E = skew(sc.t) @ sc.R
+    for R, t in refgeo.pose_candidates(E):
+        *_, here = _core.cheirality(p.f1, p.f2, np.ascontiguousarray(R), np.ascontiguousarray(t))
+        assert here == refgeo.count_in_front(p.f1, p.f2, R, t)
+        assert _core.pure_rotation_statistic(p.f1, p.f2, np.ascontiguousarray(R)) == (
+            pytest.approx(refgeo.pure_rotation_statistic(p.f1, p.f2, R), rel=1e-14))
+    ref = npoint.solve(p.f1, p.f2)
+    for k in range(n):
+        scaled = p.f1.copy()
+        scaled[k] *= 3.0
+        est = npoint.solve(scaled, p.f2)  # row k must be normalised, wherever it is
+        assert np.array_equal(est.R, npoint.solve(core.unit_rows(scaled), p.f2).R), k
+        assert rot_err(est.R, ref.R) < 1e-9
+        bad = p.f2.copy()
+        bad[k, 2] = np.nan
+        with pytest.raises(ValueError, match=f"f2 row {k} contains NaN"):
+            npoint.solve(p.f1, bad)
 
 
 @pytest.mark.parametrize("fov", [360.0, 60.0])

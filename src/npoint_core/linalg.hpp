@@ -42,9 +42,22 @@ Eigen::MatrixXd qr_null_space(const Eigen::MatrixXd& M);
 // The upper Hessenberg matrix H = QᵀAQ of a square A (Householder reduction).
 Eigen::MatrixXd hessenberg(const Eigen::MatrixXd& A);
 
+// Smallest eigenvalue of a symmetric n×n matrix (row-major `a`, n ≤ 8) by the cyclic Jacobi
+// method (Golub & Van Loan, Algorithm 8.5.3): no allocation and little code, for the 5×5 and
+// 8×8 matrices the searches probe (docs/notes/speed.md). Error ≲ 10·n·u·‖S‖_F; NaN in, NaN out.
+double min_eigenvalue_small(const double* a, int n);
+
+// λ_min of a symmetric matrix: it steers searches (Newton's damping, the multiplier search);
+// no bound is ever taken from it.
 template <class M>
 double min_eig(const M& S) {
-    return min_eigenvalue(Eigen::MatrixXd(S));
+    constexpr int n = M::RowsAtCompileTime;
+    if constexpr (n != Eigen::Dynamic && n <= 8) {
+        const Eigen::Matrix<double, n, n, n == 1 ? Eigen::ColMajor : Eigen::RowMajor> a = S;
+        return min_eigenvalue_small(a.data(), n);
+    } else {
+        return min_eigenvalue(Eigen::MatrixXd(S));
+    }
 }
 
 // L Lᵀ = S (lower L), the textbook algorithm (Higham, Algorithm 10.2); false when a pivot is
