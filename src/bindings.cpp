@@ -44,12 +44,14 @@ constexpr std::string_view kScalarNames[] = {
 constexpr size_t kNumScalars = std::size(kScalarNames);
 const std::vector<std::string> kScalars(std::begin(kScalarNames), std::end(kScalarNames));
 
-// The column of a scalar (compile time).
+// The column of a scalar (a misspelt name in a constant expression does not compile).
 constexpr Py_ssize_t col(std::string_view name) {
     for (size_t i = 0; i < kNumScalars; ++i)
         if (kScalarNames[i] == name) return static_cast<Py_ssize_t>(i);
     throw "no such scalar";
 }
+constexpr Py_ssize_t kColCost = col("cost"), kColPure = col("pure_rotation"),
+                     kColInitialCost = col("initial_cost");
 
 void write_scalars(double* s, const npoint::ProblemResult& r) {
     const auto& v = r.verdict;
@@ -163,33 +165,28 @@ class Engine {
         if (r.error != npoint::InputError::none) return std::move(s);
         auto [R, t, E, lam] = pose_arrays(r);
         nb::object cert = nb::none();
-        if (certify) {
-            auto* pt = reinterpret_cast<PyTypeObject*>(types.pending.ptr());
-            PyObject* p = pt->tp_alloc(pt, 3);  // as tuple.__new__ makes a subclass instance
-            if (!p) throw nb::python_error();
-            PyObject* verdict = r.verdict.certified ? Py_True : Py_False;
-            PyObject* items[3] = {verdict, s.ptr(), lam.ptr()};
-            for (Py_ssize_t i = 0; i < 3; ++i) {
-                Py_INCREF(items[i]);
-                PyTuple_SET_ITEM(p, i, items[i]);
-            }
-            cert = nb::steal(p);
+        if (certify) {  // PendingCertificate((certified, s, lam)): tuple.__new__ on the subclass
+            const nb::object triple = checked(
+                PyTuple_Pack(3, r.verdict.certified ? Py_True : Py_False, s.ptr(), lam.ptr()));
+            cert = checked(PyObject_CallOneArg(types.pending.ptr(), triple.ptr()));
         }
         PyObject* sp = s.ptr();
         const nb::object values[kEstimateFields] = {
-            E, R, t, nb::borrow(PyTuple_GET_ITEM(sp, col("cost"))),
+            E, R, t, nb::borrow(PyTuple_GET_ITEM(sp, kColCost)),
             checked(PyLong_FromSsize_t(static_cast<Py_ssize_t>(n))),
             checked(PyLong_FromSsize_t(static_cast<Py_ssize_t>(r.in_front))),
-            nb::bool_(r.pure_rotation < prt), nb::borrow(PyTuple_GET_ITEM(sp, col("pure_rotation"))),
-            nb::borrow(PyTuple_GET_ITEM(sp, col("initial_cost"))), nb::borrow(path),
+            nb::bool_(r.pure_rotation < prt), nb::borrow(PyTuple_GET_ITEM(sp, kColPure)),
+            nb::borrow(PyTuple_GET_ITEM(sp, kColInitialCost)), nb::borrow(path),
             checked(PyLong_FromLong(r.newton.iterations)), cert, timings(t_start)};
-        nb::object fields = checked(PyDict_New());
+        // object.__new__(Estimate), then the fields into the instance's own dict (replacing the
+        // dict with PyObject_GenericSetDict loses them on CPython 3.13, python/cpython#133912)
+        auto* et = reinterpret_cast<PyTypeObject*>(types.estimate.ptr());
+        const nb::object no_args = checked(PyTuple_New(0));
+        nb::object est = checked(PyBaseObject_Type.tp_new(et, no_args.ptr(), nullptr));
+        const nb::object fields = checked(PyObject_GenericGetDict(est.ptr(), nullptr));
         for (size_t i = 0; i < kEstimateFields; ++i)
             if (PyDict_SetItem(fields.ptr(), types.keys[i].ptr(), values[i].ptr()) < 0)
                 throw nb::python_error();
-        auto* et = reinterpret_cast<PyTypeObject*>(types.estimate.ptr());
-        nb::object est = checked(et->tp_alloc(et, 0));  // as object.__new__(Estimate)
-        if (PyObject_GenericSetDict(est.ptr(), fields.ptr(), nullptr) < 0) throw nb::python_error();
         return est;
     }
 
@@ -370,7 +367,7 @@ NB_MODULE(_core, m) {
     nb::class_<Engine>(m, "Engine")
         .def("solve1", &Engine::solve1, "f1"_a, "f2"_a, "w"_a.none(), "R0"_a.none(),
              "t0"_a.none(), "settings"_a, "certify"_a, "start"_a)
-        .def("estimate1", &Engine::estimate1, "f1"_a, "f2"_a, "w"_a.none(), "R0"_a.none(),
+        .def("estimate1", &Engine::estimate1, "f1"_a.none(), "f2"_a.none(), "w"_a.none(), "R0"_a.none(),
              "t0"_a.none(), "settings"_a, "certify"_a, "start"_a, "prt"_a, "path"_a,
              "t_start"_a)
         .def("set_result", &Engine::set_result, "estimate"_a, "pending"_a, "clock"_a,

@@ -299,13 +299,18 @@ def test_estimate_built_by_the_binding_equals_the_python_built_one():
         ref = _python_built(sc.f1, sc.f2, **ref_kw)
         assert tuple(vars(est)) == FAST_FIELDS, kw
         for name in FAST_FIELDS:
-            got, want = est.__dict__[name], ref.__dict__[name]
+            # read as attributes (an instance dict the attribute lookup ignores passed once:
+            # python/cpython#133912); the certificate as stored (reading it builds the dict)
+            got = est.__dict__[name] if name == "certificate" else getattr(est, name)
+            want = ref.__dict__[name]
             assert type(got) is type(want), (kw, name)
             if name == "timings":
                 assert list(got) == ["total"] and 0.0 < got["total"] <= elapsed
             elif name == "certificate" and want is not None:
                 assert got[:2] == want[:2] and np.array_equal(got[2], want[2])
                 assert type(got[2]) is np.ndarray and got[2].shape == (23,)
+                with pytest.raises(TypeError):  # a tuple holding an array: unhashable
+                    hash(got)
             else:
                 assert (got is want) or np.array_equal(got, want), (kw, name)
         for f in dataclasses.fields(npoint.Estimate):
@@ -359,7 +364,8 @@ def test_solve_errors_are_the_same_on_the_plain_and_the_checked_path():
     nan = sc.f2.copy()
     nan[7, 1] = np.nan
     cases = [(sc.f1[:5], sc.f2[:5]), (sc.f1, nan), (sc.f1, sc.f2[:10]), (sc.f1[:, :2], sc.f2),
-             (sc.f1 * 1j, sc.f2), (sc.f1.ravel(), sc.f2), ("abc", sc.f2)]
+             (sc.f1 * 1j, sc.f2), (sc.f1.ravel(), sc.f2), ("abc", sc.f2), (None, sc.f2),
+             (sc.f1, None)]
     for a, b in cases:
         errors = []
         for kw in ({}, {"tol_rel": npoint.solver.TOL_REL * 1.0}):

@@ -46,32 +46,6 @@ inline void first_factorisation(const Mat3& E, Mat3& R, Vec3& t) {
     t = U.col(2);
 }
 
-// Points with positive midpoint depths in both views for (R, t) and for (R, −t): the depths
-// minimising ‖d₁f1 − d₂Rf2 − t‖ change sign with t (parallel rays, det ≤ 1e-12, count as
-// in front for neither).
-inline void count_in_front_pm(const double* f1, const double* f2, Index n, const Mat3& R,
-                              const Vec3& t, Index& plus, Index& minus) {
-    plus = minus = 0;
-    for (Index i = 0; i < n; ++i) {
-        const Vec3 x(f1[3 * i], f1[3 * i + 1], f1[3 * i + 2]);
-        const Vec3 g = R * Vec3(f2[3 * i], f2[3 * i + 1], f2[3 * i + 2]);
-        const double a = x.squaredNorm(), b = x.dot(g), cc = g.squaredNorm();
-        const double p = x.dot(t), q = g.dot(t);
-        const double det = a * cc - b * b;
-        if (!(det > 1e-12)) continue;
-        const double d1 = cc * p - b * q, d2 = b * p - a * q;  // depths × det (> 0)
-        plus += d1 > 0.0 && d2 > 0.0;
-        minus += d1 < 0.0 && d2 < 0.0;
-    }
-}
-
-inline Index count_in_front(const double* f1, const double* f2, Index n, const Mat3& R,
-                            const Vec3& t) {
-    Index plus, minus;
-    count_in_front_pm(f1, f2, n, R, t, plus, minus);
-    return plus;
-}
-
 struct Cheirality {
     Mat3 R;
     Vec3 t;
@@ -91,7 +65,8 @@ inline simd::v2d component<simd::v2d>(const double* f, Index i, int k) {
     return simd::pair(f, i, k);
 }
 
-// x = f1ᵢ and g = R f2ᵢ (each entry a 3-term sum in index order, as Eigen's product).
+// x = f1ᵢ and g = R f2ᵢ (each entry the 3-term sum in index order; Eigen's product may add
+// them in another order, so results can differ from an Eigen version by an ulp).
 template <class T>
 struct RowPair {
     T x[3], g[3];
@@ -141,6 +116,36 @@ inline T parallax_sine(const RowPair<T>& r) {
 
 }  // namespace detail
 
+// The four counts of choose_cheirality — points with positive midpoint depths in both views
+// (the depths minimising ‖d₁f1 − d₂R'f2 − t'‖; parallel rays, det ≤ 1e-12, count as in front
+// for neither) for (R, t), (R, −t), (HR, t), (HR, −t) — for unit t, two rows per step.
+inline void cheirality_counts(const double* f1, const double* f2, Index n, const Mat3& R,
+                              const Vec3& t, Index (&count)[4]) {
+    simd::v2l lanes[4] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
+    Index i = 0;
+    for (; i + 2 <= n; i += 2)
+        detail::add_cheirality_counts(detail::RowPair<simd::v2d>(f1, f2, i, R), t, lanes);
+    for (int k = 0; k < 4; ++k) count[k] = simd::sum(lanes[k]);
+    if (i < n) detail::add_cheirality_counts(detail::RowPair<double>(f1, f2, i, R), t, count);
+}
+
+// Points in front of both cameras for (R, t) and for (R, −t) (the first two counts of
+// cheirality_counts, the same arithmetic).
+inline void count_in_front_pm(const double* f1, const double* f2, Index n, const Mat3& R,
+                              const Vec3& t, Index& plus, Index& minus) {
+    Index count[4];
+    cheirality_counts(f1, f2, n, R, t / t.norm(), count);
+    plus = count[0];
+    minus = count[1];
+}
+
+inline Index count_in_front(const double* f1, const double* f2, Index n, const Mat3& R,
+                            const Vec3& t) {
+    Index plus, minus;
+    count_in_front_pm(f1, f2, n, R, t, plus, minus);
+    return plus;
+}
+
 // Step 6 of Algorithm 1 for the pose (R, t): of the four (R', t') with [t']×R' = ±[t]×R —
 // (R, ±t), ((2ttᵀ − I)R, ±t) — the one with most points in front of both cameras (first
 // in that order on ties). The twisted pair is formed from R directly, without an SVD, and all
@@ -148,15 +153,9 @@ inline T parallax_sine(const RowPair<T>& r) {
 // of g = R f2ᵢ has ‖g'‖ = ‖g‖, tᵀg' = tᵀg and xᵀg' = 2(xᵀt)(tᵀg) − xᵀg, so only xᵀg' changes.
 inline Cheirality choose_cheirality(const double* f1, const double* f2, Index n, const Mat3& R,
                                     Vec3 t) {
-    using simd::v2l;
     t /= t.norm();
-    v2l lanes[4] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};  // (R, t), (R, −t), (HR, t), (HR, −t)
-    Index i = 0;
-    for (; i + 2 <= n; i += 2)
-        detail::add_cheirality_counts(detail::RowPair<simd::v2d>(f1, f2, i, R), t, lanes);
-    Index count[4];
-    for (int k = 0; k < 4; ++k) count[k] = simd::sum(lanes[k]);
-    if (i < n) detail::add_cheirality_counts(detail::RowPair<double>(f1, f2, i, R), t, count);
+    Index count[4];  // (R, t), (R, −t), (HR, t), (HR, −t)
+    cheirality_counts(f1, f2, n, R, t, count);
     int best = 0;
     for (int k = 1; k < 4; ++k)
         if (count[k] > count[best]) best = k;
