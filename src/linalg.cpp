@@ -17,19 +17,24 @@ double min_eigenvalue(const Eigen::MatrixXd& S) {
     return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S, Eigen::EigenvaluesOnly).eigenvalues()(0);
 }
 
-double min_eigenvalue_small(const double* a_in, int n) {
+namespace {
+
+// Cyclic Jacobi on the upper triangle (Rutishauser's update of the diagonal), on A / 2^e.
+template <int n>
+double jacobi_min_eigenvalue(const double* a_in) {
     double big = 0.0;
     for (int i = 0; i < n * n; ++i) big = std::max(big, std::fabs(a_in[i]));
     if (!std::isfinite(big)) return std::numeric_limits<double>::quiet_NaN();  // also NaN
     if (big == 0.0) return 0.0;
-    const int e = std::ilogb(big);  // work on A / 2^e (exact): no over- or underflow
-    double a[8][8];
+    const int e = std::ilogb(big);  // A / 2^e (exact): no over- or underflow
+    double a[n][n], d[n];
     double norm2 = 0.0;
     for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j) {
             a[i][j] = std::scalbn(a_in[n * i + j], -e);
             norm2 += a[i][j] * a[i][j];
         }
+    for (int i = 0; i < n; ++i) d[i] = a[i][i];
     const double tol2 = norm2 * (kU * kU);  // converged: ‖off(A)‖_F ≤ u‖A‖_F
     for (int sweep = 0; sweep < 60; ++sweep) {
         double off2 = 0.0;
@@ -41,28 +46,52 @@ double min_eigenvalue_small(const double* a_in, int n) {
                 const double apq = a[p][q];
                 if (apq == 0.0) continue;
                 // the rotation that zeroes a[p][q]: t = tan θ, the smaller root of
-                // t² + 2τt − 1 = 0 (τ = (a_qq − a_pp) / (2 a_pq)), without overflow
-                const double tau = (a[q][q] - a[p][p]) / (2.0 * apq);
+                // t² + 2τt − 1 = 0 (τ = (d_q − d_p) / (2 a_pq)), without overflow
+                const double tau = (d[q] - d[p]) / (2.0 * apq);
                 const double t = std::fabs(tau) > 1e150
                                      ? 0.5 / tau
                                      : std::copysign(1.0, tau) /
                                            (std::fabs(tau) + std::sqrt(1.0 + tau * tau));
                 const double c = 1.0 / std::sqrt(1.0 + t * t), s = t * c;
-                for (int k = 0; k < n; ++k) {
-                    const double akp = a[k][p], akq = a[k][q];
-                    a[k][p] = c * akp - s * akq;
-                    a[k][q] = s * akp + c * akq;
+                d[p] -= t * apq;
+                d[q] += t * apq;
+                a[p][q] = 0.0;
+                for (int k = 0; k < p; ++k) {
+                    const double x = a[k][p], y = a[k][q];
+                    a[k][p] = c * x - s * y;
+                    a[k][q] = s * x + c * y;
                 }
-                for (int k = 0; k < n; ++k) {
-                    const double apk = a[p][k], aqk = a[q][k];
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
+                for (int k = p + 1; k < q; ++k) {
+                    const double x = a[p][k], y = a[k][q];
+                    a[p][k] = c * x - s * y;
+                    a[k][q] = s * x + c * y;
+                }
+                for (int k = q + 1; k < n; ++k) {
+                    const double x = a[p][k], y = a[q][k];
+                    a[p][k] = c * x - s * y;
+                    a[q][k] = s * x + c * y;
                 }
             }
     }
-    double m = a[0][0];
-    for (int i = 1; i < n; ++i) m = std::min(m, a[i][i]);
+    double m = d[0];
+    for (int i = 1; i < n; ++i) m = std::min(m, d[i]);
     return std::scalbn(m, e);
+}
+
+}  // namespace
+
+double min_eigenvalue_small(const double* a, int n) {
+    switch (n) {
+        case 1: return jacobi_min_eigenvalue<1>(a);
+        case 2: return jacobi_min_eigenvalue<2>(a);
+        case 3: return jacobi_min_eigenvalue<3>(a);
+        case 4: return jacobi_min_eigenvalue<4>(a);
+        case 5: return jacobi_min_eigenvalue<5>(a);
+        case 6: return jacobi_min_eigenvalue<6>(a);
+        case 7: return jacobi_min_eigenvalue<7>(a);
+        case 8: return jacobi_min_eigenvalue<8>(a);
+        default: return std::numeric_limits<double>::quiet_NaN();
+    }
 }
 
 Eigen::VectorXd lu_solve(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {

@@ -42,17 +42,20 @@ Eigen::MatrixXd qr_null_space(const Eigen::MatrixXd& M);
 // The upper Hessenberg matrix H = QᵀAQ of a square A (Householder reduction).
 Eigen::MatrixXd hessenberg(const Eigen::MatrixXd& A);
 
-// Smallest eigenvalue of a symmetric n×n matrix (row-major `a`, n ≤ 8) by the cyclic Jacobi
-// method (Golub & Van Loan, Algorithm 8.5.3): no allocation and little code, for the 5×5 and
-// 8×8 matrices the searches probe (docs/notes/speed.md). Error ≲ 10·n·u·‖S‖_F; NaN in, NaN out.
+// Smallest eigenvalue of a symmetric n×n matrix (row-major `a`, 1 ≤ n ≤ 8) by the cyclic
+// Jacobi method (Golub & Van Loan, Algorithm 8.5.3): no allocation and little code. Error
+// ≲ 10·n·u·‖S‖_F; NaN in, NaN out.
 double min_eigenvalue_small(const double* a, int n);
 
 // λ_min of a symmetric matrix: it steers searches (Newton's damping, the multiplier search);
-// no bound is ever taken from it.
+// no bound is ever taken from it. Up to 5×5 (Newton's Hessian, the search's a-block) by Jacobi:
+// warm ~15 % slower than Eigen's tridiagonal QR (1.36 against 1.17 µs), but without its heap
+// allocations and ~10 KB of code fetched cold; larger (the 8×8 e-block) by Eigen, where Jacobi
+// is 1.8× slower warm (docs/notes/speed.md).
 template <class M>
 double min_eig(const M& S) {
     constexpr int n = M::RowsAtCompileTime;
-    if constexpr (n != Eigen::Dynamic && n <= 8) {
+    if constexpr (n != Eigen::Dynamic && n <= 5) {
         const Eigen::Matrix<double, n, n, n == 1 ? Eigen::ColMajor : Eigen::RowMajor> a = S;
         return min_eigenvalue_small(a.data(), n);
     } else {
