@@ -367,9 +367,9 @@ NB_MODULE(_core, m) {
     nb::class_<Engine>(m, "Engine")
         .def("solve1", &Engine::solve1, "f1"_a, "f2"_a, "w"_a.none(), "R0"_a.none(),
              "t0"_a.none(), "settings"_a, "certify"_a, "start"_a)
-        .def("estimate1", &Engine::estimate1, "f1"_a.none(), "f2"_a.none(), "w"_a.none(), "R0"_a.none(),
-             "t0"_a.none(), "settings"_a, "certify"_a, "start"_a, "prt"_a, "path"_a,
-             "t_start"_a)
+        .def("estimate1", &Engine::estimate1, "f1"_a.none(), "f2"_a.none(), "w"_a.none(),
+             "R0"_a.none(), "t0"_a.none(), "settings"_a, "certify"_a, "start"_a, "prt"_a,
+             "path"_a, "t_start"_a)
         .def("set_result", &Engine::set_result, "estimate"_a, "pending"_a, "clock"_a,
              "fields"_a)
         .def("solve", &Engine::solve, "f1"_a, "f2"_a, "w"_a.none(), "offsets"_a, "R0"_a.none(),

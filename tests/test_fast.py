@@ -350,6 +350,9 @@ def test_binding_estimate_refuses_what_it_cannot_take():
     assert type(s) is tuple and s[core.COL["error"]] == 2 and s[core.COL["error_row"]] == 4
     with pytest.raises(ValueError, match="f1 row 4 is a zero vector"):
         npoint.solve(bad, sc.f2)
+    with pytest.raises(TypeError, match="float64 arrays of one shape"):  # unchecked arrays
+        npoint.solver._run_core(sc.f1.tolist(), sc.f2, None, None, True, core.DEFAULT, 5e-3,
+                                npoint.Route.FAST, 0.0)
     fresh = core.engine.__wrapped__()
     with pytest.raises(ValueError, match="13 fields"):
         fresh.set_result(Estimate, PendingCertificate, time.perf_counter, list(FAST_FIELDS[:-1]))
