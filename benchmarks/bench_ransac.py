@@ -11,11 +11,12 @@ with its defaults (RANSAC, prob 0.999, 1000 iterations) and recoverPose, both th
 :mod:`npoint.baselines`; npoint with the defaults of ``_core.ransac`` unless ``--npoint``
 options say otherwise.
 
-Every instance runs every method ``--reps`` times, interleaved (the order rotates per
-repetition); a method's time on an instance is the median of its repetitions. Per group the
-table gives: successes (ε_rot ≤ 1° and ε_tran ≤ 5°, the issue's failure test on real pairs),
-strict successes (≤ 0.15° and ≤ 0.5°, §7.4.1), median errors, median time, and the ratio to
-PoseLib's median time in the same run.
+Every instance runs every method ``--reps`` times, interleaved (in a random order, a new
+seeded permutation per repetition: a rotating order has each method always follow the same
+one, docs/notes/speed.md); a method's time on an instance is the median of its repetitions.
+Per group the table gives: successes (ε_rot ≤ 1° and ε_tran ≤ 5°, the issue's failure test
+on real pairs), strict successes (≤ 0.15° and ≤ 0.5°, §7.4.1), median errors, median time,
+and the ratio to PoseLib's median time in the same run.
 
     python benchmarks/bench_ransac.py --scenes 10 --reps 3 [--json results/bench_ransac.json]
 """
@@ -100,13 +101,13 @@ def main(argv=None) -> int:
     names = list(methods)
 
     rows = []
+    rng = np.random.default_rng(0)  # the order of the methods: a new permutation per repetition
     insts = instances(args)
     for k, (group, name, f1, f2, R, t, theta, focal) in enumerate(insts):
         times = {m: [] for m in names}
         result = {}
-        for rep in range(args.reps):
-            order = names[rep % len(names):] + names[: rep % len(names)]
-            for m in order:
+        for _ in range(args.reps):
+            for m in (names[i] for i in rng.permutation(len(names))):
                 R_est, t_est, dt, iters = methods[m](f1, f2, theta, focal, seed=k)
                 times[m].append(dt)
                 result[m] = (R_est, t_est, iters)

@@ -341,3 +341,16 @@ def test_fig14_and_robust_timing_on_real_pairs(tmp_path):
     assert int(syn["robust-welsch"]["success"]) == 1
     # GNC rounds: τ² from 1e3 down to 6e-7 by 1.3 per round is at most 81 rounds
     assert int(syn["robust-welsch"]["iterations"]) <= 81
+
+
+def test_interleaved_order_is_a_seeded_permutation_with_varying_neighbours():
+    """Timing items order the methods per scene by a seeded permutation: reproducible, every
+    method once, and (unlike a rotation) each method follows different ones across scenes."""
+    from npoint.reproduce.runner import interleaved
+
+    names = ["a", "b", "c", "d", "e"]
+    orders = [interleaved(names, seed) for seed in range(60)]
+    assert all(sorted(o) == names for o in orders)
+    assert orders[7] == interleaved(names, 7) and len({tuple(o) for o in orders}) > 30
+    before_b = {o[o.index("b") - 1] for o in orders if o.index("b") > 0}
+    assert before_b == {"a", "c", "d", "e"}

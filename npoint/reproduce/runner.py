@@ -26,6 +26,28 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 
+def interleaved(names: list[str], seed: int) -> list[str]:
+    """``names`` in a random order drawn from ``seed``: a new permutation per instance. A fixed
+    or rotating order has each method always follow the same one, and a method that follows
+    one sharing its code finds that code in the caches (docs/notes/speed.md, "The interleave
+    order was biased").
+
+    Parameters
+    ----------
+    names : list of str
+        The methods.
+    seed : int
+        The instance's seed (the order is reproducible).
+
+    Returns
+    -------
+    list of str
+    """
+    import numpy as np
+
+    return [names[i] for i in np.random.default_rng([seed, 0x1E7]).permutation(len(names))]
+
+
 @dataclass
 class Options:
     """Command-line settings shared by every item."""

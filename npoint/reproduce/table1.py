@@ -1,7 +1,7 @@
 """Table 1 (runtime of globally optimal methods, N = 100) and Table 2 (SDP sizes), §7.1.
 
 Table 1: on the same seeded scenes (§7.2.1, N = 100, 0.5 px) every available globally
-optimal solver runs once per scene, in a rotating order, serially on one pinned CPU: ours as
+optimal solver runs once per scene, in a random order, serially on one pinned CPU: ours as
 published (Algorithm 1, SDP of (11)) with each installed backend, ours as shipped (certified
 fast path), SDP-Briales (:mod:`npoint.formulations_briales`, clarabel) and the solvers of
 ``nonmin-pose`` when installed. Hartley & Kahl's branch and bound and Chesi's LMI method are
@@ -41,7 +41,7 @@ def _flag(p: methods.Pose) -> str:
 
 
 def run_instance(task: dict) -> list[dict]:
-    """All routes on one scene (N = 100, 0.5 px), in an order rotated by the seed."""
+    """All routes on one scene (N = 100, 0.5 px), in a random order drawn from the seed."""
     from ..geometry import essential
     from ..problem import data_matrix
 
@@ -52,9 +52,7 @@ def run_instance(task: dict) -> list[dict]:
         if m not in _WARM:
             methods.by_name(m)(sc.f1, sc.f2)
             _WARM.add(m)
-    k = task["seed"] % len(ms)
-    ms = ms[k:] + ms[:k]
-    poses = {m: methods.by_name(m)(sc.f1, sc.f2) for m in ms}
+    poses = {m: methods.by_name(m)(sc.f1, sc.f2) for m in runner.interleaved(ms, task["seed"])}
     C = data_matrix(sc.f1, sc.f2)
     best = poses["ours-fast"].info.get("cost") if "ours-fast" in poses else None
     rows = []

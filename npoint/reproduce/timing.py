@@ -4,8 +4,8 @@ The paper: "The SDPA solver was adopted ... The number of point correspondences 
 100. The SDP optimization takes about 5 ms ... about 1 ms for other procedures ... In
 summary, the runtime of our method is about 6 ms." Here Algorithm 1 as published
 (SDP of (11), no polishing) runs with each installed backend, and the shipped fast path
-for reference, interleaved on the same scenes, serially on one pinned CPU. "SDP" is the
-backend call (building its input, solving, reading X); "rest" is everything else inside
+for reference, interleaved on the same scenes in a random order, serially on one pinned CPU.
+"SDP" is the backend call (building its input, solving, reading X); "rest" is everything else inside
 :func:`npoint.solve` — C, rounding (Eq. (20)), decomposition, diagnostics.
 """
 
@@ -30,8 +30,7 @@ def run_instance(task: dict) -> list[dict]:
         if m not in _WARM:
             methods.by_name(m)(sc.f1, sc.f2)
             _WARM.add(m)
-    k = task["seed"] % len(ms)
-    poses = {m: methods.by_name(m)(sc.f1, sc.f2) for m in ms[k:] + ms[:k]}
+    poses = {m: methods.by_name(m)(sc.f1, sc.f2) for m in runner.interleaved(ms, task["seed"])}
     rows = []
     for m in ms:
         p = poses[m]
