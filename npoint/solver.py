@@ -17,7 +17,7 @@ import numpy as np
 
 from . import core, formulations
 from .errors import SolverError
-from .estimate import Estimate, RankTest
+from .estimate import FAST_FIELDS, Estimate, RankTest
 from .geometry import check_rotation, decompose, skew
 from .problem import Problem, as_pair
 from .status import Route
@@ -320,11 +320,11 @@ def estimate_from_scalars(R: np.ndarray, t: np.ndarray, E: np.ndarray, s, n: int
     Estimate
     """
     stat = s[_PURE]
-    fields = {
-        "E": E, "R": R, "t": t, "cost": s[_COST], "n_points": n, "n_in_front": int(s[_IN_FRONT]),
-        "pure_rotation": stat < prt, "pure_rotation_statistic": stat,
-        "cost_before_polish": s[_INITIAL_COST], "path": path,
-        "local_iterations": int(s[_ITERATIONS]), "certificate": cert, "timings": timings}
+    # the fields in the order of FAST_FIELDS (the one list of their names; the binding's
+    # Engine.estimate1 fills the same ones)
+    fields = dict(zip(FAST_FIELDS, (
+        E, R, t, s[_COST], n, int(s[_IN_FRONT]), stat < prt, stat, s[_INITIAL_COST], path,
+        int(s[_ITERATIONS]), cert, timings), strict=True))
     if extra:
         return Estimate(**fields, **extra)
     # without __init__ (the other fields at their defaults): keyword matching and 26

@@ -45,7 +45,8 @@ def interleaved(names: list[str], seed: int) -> list[str]:
     """
     import numpy as np
 
-    return [names[i] for i in np.random.default_rng([seed, 0x1E7]).permutation(len(names))]
+    rng = np.random.default_rng([seed, 0x1E7])  # a stream of its own, not the scene's
+    return [names[i] for i in rng.permutation(len(names))]
 
 
 @dataclass
